@@ -1,8 +1,8 @@
 #!/usr/bin/env python
 """Regenerate the robot descriptions in the repository's urdf/ folder from locoman's parameters.
 
-Run after changing :mod:`locoman.parameters`, :mod:`locoman.puma` or
-:mod:`locoman.urdf_generation`; the tests check that the shipped files match.
+Run after changing :mod:`locoman.model.parameters`, :mod:`locoman.model.puma` or
+:mod:`locoman.model.urdf_generation`; the tests check that the shipped files match.
 """
 
 from __future__ import annotations
@@ -10,7 +10,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from locoman.urdf_generation import generate_all
+from locoman.model.urdf_generation import generate_all
 
 URDF_DIR = Path(__file__).resolve().parent.parent / "urdf"
 

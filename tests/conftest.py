@@ -7,7 +7,7 @@ import functools
 import numpy as np
 import pytest
 
-from locoman.robot import MobileManipulator, load_robot
+from locoman.model.robot import MobileManipulator, load_robot
 
 ALL_ARMS = ("puma", "planar2", "ur5", "panda", "kinova", "z1")
 

@@ -1,6 +1,6 @@
 """A real browser plays the exported HTML animation and draws the robot.
 
-A short planar2 run is written with :func:`locoman.visualize.write_html` and
+A short planar2 run is written with :func:`locoman.outputs.visualize.write_html` and
 opened in headless Chromium, which saves a screenshot after 10 s of virtual
 time (the 3 s animation has ended).  The screenshot must show the URDF
 materials of the platform body, the wheels and the arm links, read from the
@@ -26,10 +26,10 @@ import pytest
 from conftest import cached_robot
 from PIL import Image
 
-from locoman.paths import line_path
-from locoman.reference import reference_point
-from locoman.simulation import initial_hand_position, simulate
-from locoman.visualize import write_html
+from locoman.model.reference import reference_point
+from locoman.outputs.visualize import write_html
+from locoman.sim.paths import line_path
+from locoman.sim.simulation import initial_hand_position, simulate
 
 BROWSERS = ("chromium", "chromium-browser")
 """Executables looked for on PATH (Debian's package ``chromium`` installs /usr/bin/chromium)."""

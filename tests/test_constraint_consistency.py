@@ -1,7 +1,7 @@
 """The Pinocchio-derived nonholonomic model agrees with the paper's closed forms and with itself.
 
 Independent truths used: the paper's A (22), S, s3, s4, M and Phi in closed form
-(locoman.paper_model, itself checked against a sympy Lagrangian in
+(locoman.paper.paper_model, itself checked against a sympy Lagrangian in
 test_paper_model.py), finite differences through pin.integrate, and the
 invariants A v = 0 and phi - c (theta_r - theta_l) = const.
 """
@@ -14,11 +14,11 @@ import pytest
 from conftest import assert_close, cached_robot, random_coordinates
 
 from locoman import LABMATE
-from locoman.constraints import WheelConstraints
+from locoman.control.platform_law import Gains, LinearizingLaw
 from locoman.errors import SingularityError
-from locoman.paper_model import PaperModel, lie_bracket
-from locoman.platform_law import Gains, LinearizingLaw
-from locoman.simulation import platform_dynamics_for
+from locoman.model.constraints import WheelConstraints
+from locoman.paper.paper_model import PaperModel, lie_bracket
+from locoman.sim.simulation import platform_dynamics_for
 
 PAPER = PaperModel(LABMATE)
 
@@ -230,7 +230,7 @@ def test_linearizing_torques_match_the_papers_closed_form(dynamics, rng):
 
 def test_wheel_constraints_refuse_non_coaxial_wheels():
     from locoman.errors import JointError
-    from locoman.robot import platform_models
+    from locoman.model.robot import platform_models
 
     model = platform_models().model.copy()
     jid = model.getJointId(LABMATE.left_wheel_joint)
@@ -261,8 +261,8 @@ def test_fast_integrator_matches_the_array_form_of_rk4(dynamics, rng):
 def test_lopsided_wheel_falls_back_to_the_general_dynamics(rng):
     """A wheel whose centre of mass is off its axle breaks the constant-mass and
     quadratic-bias structure: the dynamics must notice and take the general path."""
-    from locoman.platform_dynamics import PlatformDynamics
-    from locoman.robot import platform_models
+    from locoman.model.platform_dynamics import PlatformDynamics
+    from locoman.model.robot import platform_models
 
     model = platform_models().model.copy()
     jid = model.getJointId(LABMATE.right_wheel_joint)

@@ -12,13 +12,13 @@ import numpy as np
 import pytest
 from conftest import cached_robot
 
+from locoman.control.measurement import MeasurementFaults
 from locoman.errors import ParameterError
-from locoman.faults import HandJerk, PlatformFaults
-from locoman.measurement import MeasurementFaults
-from locoman.paths import curve_path
-from locoman.reference import reference_point
-from locoman.report import metrics
-from locoman.simulation import SimulationSettings, initial_hand_position, simulate
+from locoman.model.reference import reference_point
+from locoman.outputs.report import metrics
+from locoman.sim.faults import HandJerk, PlatformFaults
+from locoman.sim.paths import curve_path
+from locoman.sim.simulation import SimulationSettings, initial_hand_position, simulate
 
 SPEED, T = 0.1, 0.01
 

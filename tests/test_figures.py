@@ -10,7 +10,7 @@ import pytest
 from conftest import assert_close
 from test_report import synthetic_result
 
-from locoman import figures
+from locoman.outputs import figures
 from locoman.errors import ParameterError
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"

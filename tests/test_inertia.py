@@ -8,7 +8,7 @@ import pinocchio as pin
 import pytest
 
 from locoman.errors import InertiaError, ModelError
-from locoman.inertia import check_inertial, check_model_inertias, check_urdf_inertials
+from locoman.model.inertia import check_inertial, check_model_inertias, check_urdf_inertials
 
 # At this rotation the eigenvalues of a rotated thin disk come out with a + b < c by
 # round-off (1e-16): the relative tolerance must absorb that.

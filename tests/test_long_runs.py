@@ -10,10 +10,10 @@ import resource
 import pytest
 from conftest import cached_robot
 
-from locoman.paths import random_smooth_path
-from locoman.reference import arm_configuration, reference_point
-from locoman.simulation import simulate
-from locoman.wholebody import simulate_qp
+from locoman.model.reference import arm_configuration, reference_point
+from locoman.sim.paths import random_smooth_path
+from locoman.sim.simulation import simulate
+from locoman.sim.wholebody import simulate_qp
 
 HOUR = 3600.0
 

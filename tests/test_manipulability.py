@@ -9,13 +9,13 @@ import pinocchio as pin
 import pytest
 from conftest import assert_close, cached_robot, fd_gradient, random_coordinates
 
-from locoman.manipulability import (
+from locoman.model.manipulability import (
     Manipulability,
     manipulability_gradient_of_jacobian,
     manipulability_of_jacobian,
 )
-from locoman.paper_model import planar2_manipulability, planar2_reference_point
-from locoman.reference import arm_configuration, preferred_configuration, reference_point
+from locoman.model.reference import arm_configuration, preferred_configuration, reference_point
+from locoman.paper.paper_model import planar2_manipulability, planar2_reference_point
 
 
 def test_planar2_manipulability_is_eq_45(rng):

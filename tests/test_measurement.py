@@ -10,8 +10,8 @@ import scipy.stats
 from hypothesis import given
 from hypothesis import strategies as st
 
+from locoman.control.measurement import DelayLine, MeasurementFaults, Sensor
 from locoman.errors import ParameterError
-from locoman.measurement import DelayLine, MeasurementFaults, Sensor
 
 
 @given(delay=st.integers(0, 20), n=st.integers(1, 60))

@@ -1,4 +1,4 @@
-"""Tests of locoman.paper_model and locoman.paper_dynamics against independent truth.
+"""Tests of locoman.paper.paper_model and locoman.paper.paper_dynamics against independent truth.
 
 The dynamics are derived here from first principles with sympy: the kinetic energy of the chassis
 and of the two wheels (3D rotations, body-frame angular velocities) for the two natural readings
@@ -19,8 +19,8 @@ from scipy.integrate import solve_ivp
 
 from locoman import LABMATE, PlatformParameters
 from locoman.errors import ParameterError, SingularityError
-from locoman.paper_dynamics import PaperDynamics
-from locoman.paper_model import PaperModel, lie_bracket, planar2_manipulability
+from locoman.paper.paper_dynamics import PaperDynamics
+from locoman.paper.paper_model import PaperModel, lie_bracket, planar2_manipulability
 
 OTHER = PlatformParameters(
     half_track=0.3,

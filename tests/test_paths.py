@@ -9,7 +9,7 @@ import pytest
 import scipy.integrate
 
 from locoman.errors import TrajectoryError
-from locoman.paths import (
+from locoman.sim.paths import (
     BUILT_IN_PATHS,
     CsvPath,
     curve_path,

@@ -13,11 +13,11 @@ from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
 from locoman import PlatformParameters
-from locoman.manipulability import Manipulability
-from locoman.paper_model import PaperModel
-from locoman.platform_law import LinearizingLaw
-from locoman.robot import load_robot
-from locoman.simulation import platform_dynamics_for
+from locoman.control.platform_law import LinearizingLaw
+from locoman.model.manipulability import Manipulability
+from locoman.model.robot import load_robot
+from locoman.paper.paper_model import PaperModel
+from locoman.sim.simulation import platform_dynamics_for
 
 SETTINGS = settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 

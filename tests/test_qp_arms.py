@@ -6,10 +6,10 @@ import numpy as np
 import pytest
 from conftest import ALL_ARMS, cached_robot
 
-from locoman.paths import line_path
-from locoman.qp import QpSettings
-from locoman.reference import arm_configuration, reference_point
-from locoman.wholebody import simulate_qp
+from locoman.control.qp import QpSettings
+from locoman.model.reference import arm_configuration, reference_point
+from locoman.sim.paths import line_path
+from locoman.sim.wholebody import simulate_qp
 
 
 @pytest.mark.parametrize("arm", ALL_ARMS)
@@ -18,8 +18,9 @@ def test_short_qp_run(arm):
     ref = reference_point(robot)
     q = arm_configuration(robot, ref.arm_configuration)
     start = robot.frame_placement(q, robot.ee_frame_id).translation.copy()
-    result = simulate_qp(robot, line_path(start), duration=2.0, settings=QpSettings(),
-                         reference=ref)
+    result = simulate_qp(
+        robot, line_path(start), duration=2.0, settings=QpSettings(), reference=ref
+    )
     assert result.info["qp_failures"] == 0
     assert result.info["max_constraint_residual"] <= 1e-9
     assert result.info["max_limit_violation"] <= 1e-9

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import pytest
 
-from locoman.qp.benchmark import bench_qp_step
-from locoman.qp.comparison import CONTROLLERS, compare_controllers, render_markdown
+from locoman.bench.qp_step import bench_qp_step
+from locoman.sim.comparison import CONTROLLERS, compare_controllers, render_markdown
 
 
 def test_bench_qp_step_reports_the_step_and_its_floor():

@@ -3,7 +3,7 @@
 A meaningful comparison needs both on the same model.  The QP controls the full
 model (platform + arm); the law is computed here on the platform with the arm
 locked, as a rigid payload, at the arm's configuration
-(:func:`locoman.wholebody.locked_arm_dynamics`).  The QP holds the arm with the
+(:func:`locoman.sim.wholebody.locked_arm_dynamics`).  The QP holds the arm with the
 equality nu_dot_arm = 0 (``hold_arm``) at a state with the arm at rest, so the
 wheel rows of its dynamics are the locked model's, the arm torques are the holding
 torques, and with the regularization off the platform task's two rows fix the two
@@ -19,12 +19,12 @@ import pytest
 import qpsolvers
 from conftest import assert_close, cached_robot
 
-import locoman.simulation as simulation
-from locoman.paths import OperatorPath
-from locoman.platform_law import LinearizingLaw
-from locoman.qp import QpSettings, TaskWeights, build_controller
-from locoman.reference import arm_configuration, reference_point
-from locoman.wholebody import locked_arm_dynamics, simulate_qp
+import locoman.sim.simulation as simulation
+from locoman.control.platform_law import LinearizingLaw
+from locoman.control.qp import QpSettings, TaskWeights, build_controller
+from locoman.model.reference import arm_configuration, reference_point
+from locoman.sim.paths import OperatorPath
+from locoman.sim.wholebody import locked_arm_dynamics, simulate_qp
 
 SOLVERS = list(qpsolvers.available_solvers)
 PLATFORM_ONLY = TaskWeights(platform=1.0, end_effector=0.0, manipulability=0.0, posture=0.0)

@@ -7,13 +7,13 @@ import numpy as np
 import pytest
 from conftest import cached_robot
 
-import locoman.qp.solvers as solvers
+import locoman.control.qp.solvers as solvers
 from locoman.errors import ParameterError
-from locoman.paths import line_path
-from locoman.reference import arm_configuration, reference_point
-from locoman.report import metrics
-from locoman.robot import load_robot
-from locoman.wholebody import simulate_qp
+from locoman.model.reference import arm_configuration, reference_point
+from locoman.model.robot import load_robot
+from locoman.outputs.report import metrics
+from locoman.sim.paths import line_path
+from locoman.sim.wholebody import simulate_qp
 
 T = 0.01
 

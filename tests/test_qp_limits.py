@@ -8,10 +8,10 @@ import numpy as np
 import pytest
 from conftest import assert_close, cached_robot
 
+from locoman.control.qp import QpSettings, WholeBodyState, actuator_effort
+from locoman.control.qp.limits import JointHold, PositionLimit, TorqueLimit, VelocityLimit
 from locoman.errors import ParameterError
-from locoman.qp import QpSettings, WholeBodyState, actuator_effort
-from locoman.qp.limits import JointHold, PositionLimit, TorqueLimit, VelocityLimit
-from locoman.reference import reference_point
+from locoman.model.reference import reference_point
 
 
 @functools.cache

@@ -9,7 +9,7 @@ import pytest
 import qpsolvers
 from conftest import assert_close, cached_robot, random_coordinates
 
-from locoman.qp import (
+from locoman.control.qp import (
     QpSettings,
     TaskWeights,
     build_controller,
@@ -19,7 +19,7 @@ from locoman.qp import (
     solve_qp,
     split_full_solution,
 )
-from locoman.reference import reference_point
+from locoman.model.reference import reference_point
 
 SOLVERS = list(qpsolvers.available_solvers)
 FULL_SOLVERS = [s for s in SOLVERS if s in ("osqp", "proxqp")]  # P is only semi-definite
@@ -90,7 +90,7 @@ def test_every_solution_satisfies_the_differentiated_constraints(solver):
 
 def test_torques_are_the_reduced_dynamics():
     """tau = S^T M S nu_dot + S^T h is what the plant needs to produce nu_dot (eq. (6))."""
-    from locoman.wholebody import WholeBodyPlant
+    from locoman.sim.wholebody import WholeBodyPlant
 
     controller, q, v = controller_at("puma", seed=2)
     robot = controller.state.robot
@@ -128,8 +128,8 @@ def test_passive_joints_are_refused():
     """A joint that is neither a wheel nor an arm joint cannot be actuated by the QP."""
     from dataclasses import replace as copy_with
 
+    from locoman.control.qp import WholeBodyState
     from locoman.errors import ModelError
-    from locoman.qp import WholeBodyState
 
     robot, ref = setup("puma")
     three_joint_arm = copy_with(robot, arm_joints=robot.arm_joints[:3])

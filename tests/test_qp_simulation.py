@@ -8,11 +8,11 @@ import numpy as np
 import pytest
 from conftest import cached_robot
 
-import locoman.qp.solvers as solvers
-from locoman.paths import curve_path, line_path
-from locoman.qp import QpSettings, TaskWeights, build_controller
-from locoman.reference import arm_configuration, reference_point
-from locoman.wholebody import WholeBodyPlant, simulate_qp
+import locoman.control.qp.solvers as solvers
+from locoman.control.qp import QpSettings, TaskWeights, build_controller
+from locoman.model.reference import arm_configuration, reference_point
+from locoman.sim.paths import curve_path, line_path
+from locoman.sim.wholebody import WholeBodyPlant, simulate_qp
 
 
 @functools.cache

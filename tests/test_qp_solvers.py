@@ -10,15 +10,15 @@ import qpsolvers
 from conftest import assert_close, cached_robot
 from qpsolvers import Problem, Solution
 
-from locoman.errors import SolverError
-from locoman.qp import (
+from locoman.control.qp import (
     QpSettings,
     build_controller,
     check_positive_semidefinite,
     make_solver,
     solve_qp,
 )
-from locoman.reference import reference_point
+from locoman.errors import SolverError
+from locoman.model.reference import reference_point
 
 SOLVERS = list(qpsolvers.available_solvers)
 
@@ -122,7 +122,7 @@ def test_a_failed_solve_falls_back_to_the_safe_stop_and_is_counted():
 
 def test_the_safe_stop_holds_the_robot_still_at_rest():
     """At rest the fallback is pure gravity compensation: nu_dot = 0 in the plant."""
-    from locoman.wholebody import WholeBodyPlant
+    from locoman.sim.wholebody import WholeBodyPlant
 
     controller, q, _ = puma_controller_problem()
     state = controller.state

@@ -9,17 +9,17 @@ import pinocchio as pin
 import pytest
 from conftest import assert_close, cached_robot, random_coordinates
 
-from locoman.errors import ParameterError
-from locoman.platform_law import Gains
-from locoman.qp import QpSettings, WholeBodyState, build_controller, build_qp, stack_tasks
-from locoman.qp.tasks import (
+from locoman.control.platform_law import Gains
+from locoman.control.qp import QpSettings, WholeBodyState, build_controller, build_qp, stack_tasks
+from locoman.control.qp.tasks import (
     FrameTask,
     ManipulabilityTask,
     PostureTask,
     ReferencePointTask,
     YawDampingTask,
 )
-from locoman.reference import reference_point
+from locoman.errors import ParameterError
+from locoman.model.reference import reference_point
 
 
 @functools.cache

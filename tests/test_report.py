@@ -12,10 +12,10 @@ import numpy as np
 import pytest
 from conftest import assert_close
 
-from locoman import figures, report
+from locoman.outputs import figures, report
 from locoman.errors import LocomanError, OutputError, ParameterError
-from locoman.reference import ReferencePoint
-from locoman.simulation import SimulationResult
+from locoman.model.reference import ReferencePoint
+from locoman.sim.simulation import SimulationResult
 
 STEPS, PERIOD, W_MAX = 200, 0.05, 0.08
 OFFSET_DIRECTION = np.array([math.cos(0.5), math.sin(0.5)])

@@ -14,12 +14,12 @@ import numpy as np
 import pytest
 from conftest import cached_robot
 
+from locoman.control.platform_law import Gains
 from locoman.errors import ParameterError
-from locoman.paths import OperatorPath, curve_path, line_path, slant_path
-from locoman.platform_law import Gains
-from locoman.reference import reference_point
-from locoman.report import metrics
-from locoman.simulation import SimulationSettings, initial_hand_position, simulate
+from locoman.model.reference import reference_point
+from locoman.outputs.report import metrics
+from locoman.sim.paths import OperatorPath, curve_path, line_path, slant_path
+from locoman.sim.simulation import SimulationSettings, initial_hand_position, simulate
 
 SPEED = 0.1
 MAKERS = {"line": line_path, "slant": slant_path, "curve": curve_path}

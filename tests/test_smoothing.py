@@ -9,8 +9,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from numpy.polynomial import polynomial as P
 
+from locoman.control.smoothing import SlidingPolynomialFit, SmoothingSettings, fit_polynomial_svd
 from locoman.errors import LocomanError, ParameterError
-from locoman.smoothing import SlidingPolynomialFit, SmoothingSettings, fit_polynomial_svd
 
 H = 0.01
 

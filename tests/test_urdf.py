@@ -1,7 +1,7 @@
 """Tests of the generated robot descriptions against independent truth.
 
 Truth here is: the DH table and link data as published (typed in below, not read
-from locoman.puma), closed-form kinematics and rigid-body formulas, and MuJoCo's
+from locoman.model.puma), closed-form kinematics and rigid-body formulas, and MuJoCo's
 own URDF parser as a second implementation.
 """
 
@@ -21,10 +21,10 @@ import pinocchio as pin
 import pytest
 
 from locoman.errors import ModelError, OutputError
-from locoman.inertia import check_model_inertias, check_urdf_inertials
-from locoman.parameters import LABMATE
-from locoman.puma import PUMA560
-from locoman.urdf_generation import (
+from locoman.model.inertia import check_model_inertias, check_urdf_inertials
+from locoman.model.parameters import LABMATE
+from locoman.model.puma import PUMA560
+from locoman.model.urdf_generation import (
     generate_all,
     mounted_tree,
     platform_tree,

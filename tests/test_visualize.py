@@ -17,13 +17,13 @@ import pytest
 import umsgpack
 from conftest import assert_close, cached_robot
 
-from locoman.constraints import joint_axis
 from locoman.errors import OutputError, ParameterError
-from locoman.paths import line_path
-from locoman.reference import reference_point
-from locoman.scene import MESHES, TRAIL_SEGMENTS_PER_SECOND, drawn_geometry, joint_node
-from locoman.simulation import initial_hand_position, simulate
-from locoman.visualize import RunViewer, write_html
+from locoman.model.constraints import joint_axis
+from locoman.model.reference import reference_point
+from locoman.outputs.scene import MESHES, TRAIL_SEGMENTS_PER_SECOND, drawn_geometry, joint_node
+from locoman.outputs.visualize import RunViewer, write_html
+from locoman.sim.paths import line_path
+from locoman.sim.simulation import initial_hand_position, simulate
 
 SERVER_MODULE = b"meshcat.servers.zmqserver"
 

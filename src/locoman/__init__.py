@@ -1,7 +1,7 @@
 """locoman: coordinating locomotion and manipulation of nonholonomic mobile manipulators."""
 
-from .errors import LocomanError
-from .parameters import LABMATE, PlatformParameters
+from locoman.errors import LocomanError
+from locoman.model.parameters import LABMATE, PlatformParameters
 
 __version__ = "0.1.0"
 

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import LocomanError
+from locoman.errors import LocomanError
 
 SCENARIOS = ("line", "slant", "curve")
 
@@ -44,8 +44,8 @@ class Progress:
 
 
 def _cmd_info(args: argparse.Namespace) -> int:
-    from .arms import ARMS
-    from .parameters import LABMATE
+    from locoman.model.arms import ARMS
+    from locoman.model.parameters import LABMATE
 
     p = LABMATE
     print("platform: labmate (assumed parameters; the paper gives none)")
@@ -61,8 +61,8 @@ def _cmd_info(args: argparse.Namespace) -> int:
     print(f"  flange (x_b^c, y_b^c) = {p.flange_xy} m on the top face at {p.body_top_height} m")
     print("arms:")
     if args.details:
-        from .reference import reference_point
-        from .robot import load_robot
+        from locoman.model.reference import reference_point
+        from locoman.model.robot import load_robot
 
         for name in ARMS:
             robot = load_robot(name)
@@ -80,8 +80,8 @@ def _cmd_info(args: argparse.Namespace) -> int:
 
 
 def _cmd_check_urdf(args: argparse.Namespace) -> int:
-    from .analysis import check_robot
-    from .robot import load_robot_urdf
+    from locoman.model.robot import load_robot_urdf
+    from locoman.outputs.analysis import check_robot
 
     robot = load_robot_urdf(args.path, tuple(args.wheels), args.ee, args.wheel_radius)
     for line in check_robot(robot).lines():
@@ -91,10 +91,10 @@ def _cmd_check_urdf(args: argparse.Namespace) -> int:
 
 def _settings(args: argparse.Namespace):
     """Return the SimulationSettings the command line asks for (validated)."""
-    from .faults import PlatformFaults
-    from .measurement import MeasurementFaults
-    from .simulation import SimulationSettings
-    from .smoothing import SmoothingSettings
+    from locoman.control.measurement import MeasurementFaults
+    from locoman.control.smoothing import SmoothingSettings
+    from locoman.sim.faults import PlatformFaults
+    from locoman.sim.simulation import SimulationSettings
 
     return SimulationSettings(
         delay=args.delay,
@@ -109,10 +109,10 @@ def _settings(args: argparse.Namespace):
 
 def _qp_settings(args: argparse.Namespace):
     """Return the QpSettings the command line asks for (validated)."""
-    from .errors import ParameterError
-    from .qp import QpSettings, TaskWeights
-    from .qp.solvers import check_solver
-    from .smoothing import SmoothingSettings
+    from locoman.control.qp import QpSettings, TaskWeights
+    from locoman.control.qp.solvers import check_solver
+    from locoman.control.smoothing import SmoothingSettings
+    from locoman.errors import ParameterError
 
     unsupported = [
         flag for flag, given in (
@@ -137,7 +137,7 @@ def _qp_settings(args: argparse.Namespace):
 
 
 def _check_html(path: str | None, force: bool) -> Path | None:
-    from .errors import OutputError
+    from locoman.errors import OutputError
 
     if path is None:
         return None
@@ -153,12 +153,12 @@ def _run(
     args: argparse.Namespace, arm, trajectory: str, out: Path, label: str, html: Path | None
 ) -> dict:
     """Validate everything, simulate, write the outputs; return the run's metrics."""
-    from .figures import check_figure_settings
-    from .paths import make_path
-    from .reference import arm_configuration, reference_point
-    from .report import check_output_dir, metrics, write_outputs
-    from .robot import load_robot
-    from .simulation import simulate
+    from locoman.model.reference import arm_configuration, reference_point
+    from locoman.model.robot import load_robot
+    from locoman.outputs.figures import check_figure_settings
+    from locoman.outputs.report import check_output_dir, metrics, write_outputs
+    from locoman.sim.paths import make_path
+    from locoman.sim.simulation import simulate
 
     qp = getattr(args, "controller", "paper") == "qp"
     settings = _qp_settings(args) if qp else _settings(args)
@@ -171,12 +171,12 @@ def _run(
     duration = getattr(args, "duration", None)
     path = make_path(trajectory, start.translation.copy(), duration=duration or 20.0)
     if args.hand_jump:
-        from .faults import HandJerk
+        from locoman.sim.faults import HandJerk
 
         at, dx, dy = args.hand_jump
         path = HandJerk(path, at, np.array([dx, dy, 0.0]))
     if qp:
-        from .wholebody import simulate_qp as run
+        from locoman.sim.wholebody import simulate_qp as run
     else:
         run = simulate
     result = run(
@@ -191,7 +191,7 @@ def _run(
         dpi=args.dpi,
     )
     if html is not None:
-        from .visualize import write_html
+        from locoman.outputs.visualize import write_html
 
         write_html(result, robot, html, meshes=args.html_meshes)
     return metrics(result)
@@ -204,7 +204,7 @@ def _html_for(html: Path | None, name: str, several: bool) -> Path | None:
 
 
 def _cmd_reproduce(args: argparse.Namespace) -> int:
-    from .report import check_output_dir, summary_table
+    from locoman.outputs.report import check_output_dir, summary_table
 
     names = SCENARIOS if args.scenario == "all" else (args.scenario,)
     out = Path(args.out)
@@ -224,7 +224,7 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
 
 
 def _cmd_simulate(args: argparse.Namespace) -> int:
-    from .report import summary_table
+    from locoman.outputs.report import summary_table
 
     name = Path(args.trajectory).stem if args.trajectory not in SCENARIOS else args.trajectory
     html = _check_html(args.html, args.force)
@@ -235,7 +235,7 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
 
 
 def _cmd_bench(args: argparse.Namespace) -> int:
-    from .bench import run_benchmarks
+    from locoman.bench import run_benchmarks
 
     results = run_benchmarks(repeats=args.repeats)
     if args.json:

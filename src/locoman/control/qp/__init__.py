@@ -1,0 +1,55 @@
+"""The whole-body QP: tasks and limits over platform + arm, built as a value, then solved.
+
+``build_qp(state, tasks, limits) -> qpsolvers.Problem`` and
+``solve_qp(problem, solver) -> qpsolvers.Solution``; a control loop uses
+:class:`WholeBodyController` (from :func:`build_controller`) and
+:func:`locoman.sim.wholebody.simulate_qp` runs the closed loop.
+"""
+
+from .blocks import Bounds, Objective
+from .builder import actuator_effort, build_controller
+from .controller import Command, WholeBodyController
+from .fallback import SafeStop
+from .problem import (
+    build_full_qp,
+    build_qp,
+    describe_problem,
+    split_full_solution,
+    stack_tasks,
+)
+from .settings import QpSettings, TaskWeights
+from .solvers import (
+    DaqpBackend,
+    ProxqpBackend,
+    QpsolversBackend,
+    check_positive_semidefinite,
+    check_solver,
+    make_solver,
+    solve_qp,
+)
+from .state import WholeBodyState
+
+__all__ = [
+    "Bounds",
+    "Command",
+    "DaqpBackend",
+    "Objective",
+    "ProxqpBackend",
+    "QpSettings",
+    "QpsolversBackend",
+    "SafeStop",
+    "TaskWeights",
+    "WholeBodyController",
+    "WholeBodyState",
+    "actuator_effort",
+    "build_controller",
+    "build_full_qp",
+    "build_qp",
+    "check_positive_semidefinite",
+    "check_solver",
+    "describe_problem",
+    "make_solver",
+    "solve_qp",
+    "split_full_solution",
+    "stack_tasks",
+]

@@ -1,0 +1,132 @@
+"""Parameters of the whole-body QP mode: task weights and gains, limits, solver."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, fields
+
+from locoman.control.platform_law import Gains
+from locoman.control.qp.tasks.task import check_weight
+from locoman.control.smoothing import SmoothingSettings
+from locoman.errors import ParameterError
+from locoman.sim.simulation import SimulationSettings
+
+from .solvers import check_solver
+
+
+@dataclass(frozen=True)
+class TaskWeights:
+    """Cost weight of each task, by the task's name (0 switches a task off)."""
+
+    platform: float = 1.0
+    """P_r follows the paper law's v [weight per (m/s^2)^2]."""
+    end_effector: float = 100.0
+    """The end effector follows the operator's path [per (m/s^2)^2]."""
+    manipulability: float = 0.1
+    """The arm climbs the gradient of w / w_max [per (rad/s^2)^2]."""
+    posture: float = 1e-3
+    """The arm drifts back to the preferred configuration [per (rad/s^2)^2]."""
+    yaw_damping: float = 0.0
+    """The platform's turning is damped [per (rad/s^2)^2]; off by default."""
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            check_weight(f.name, getattr(self, f.name))
+
+    def as_dict(self) -> dict[str, float]:
+        """Return {task name: weight}."""
+        return {f.name: getattr(self, f.name) for f in fields(self)}
+
+
+def _positive(name: str, value: float | None, allow_none: bool = False) -> None:
+    if value is None and allow_none:
+        return
+    if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0.0):
+        raise ParameterError(f"QpSettings.{name} must be a finite number > 0, got {value!r}")
+
+
+@dataclass(frozen=True)
+class QpSettings:
+    """Parameters of a whole-body QP run; the platform's part follows section 5."""
+
+    period: float = 0.01
+    """Control period T [s]."""
+    substeps: int = 2
+    """RK4 steps of the plant per control period (5 ms each: against 16 steps the final state
+    of the Panda's curve run differs by < 1e-11, docs/qp.md)."""
+    delay: int = 5
+    """Measurement delay of the guided point for the platform's y_d [samples]."""
+    smoothing: SmoothingSettings = field(default_factory=SmoothingSettings)
+    """Sliding polynomial fit of the late measurements (section 4)."""
+    smoothing_enabled: bool = True
+    """False: the platform's y_d is the operator path itself, exactly differentiated."""
+    gains: Gains = field(default_factory=Gains)
+    """The paper's outer-loop gains for P_r (omega_n = 2, zeta = 1.2)."""
+    end_effector_gains: Gains = field(default_factory=lambda: Gains(20.0, 1.0))
+    """PD of the end-effector task."""
+    posture_gains: Gains = field(default_factory=lambda: Gains(1.0, 1.0))
+    """PD of the posture task."""
+    manipulability_gain: float = 50.0
+    """k_w of the manipulability task [rad/s^2 per unit gradient of w / w_max]."""
+    manipulability_damping: float = 10.0
+    """k_d of the manipulability task [1/s]."""
+    yaw_damping: float = 2.0
+    """k_phi of the yaw damping task [1/s]."""
+    weights: TaskWeights = field(default_factory=TaskWeights)
+    solver: str = "daqp"
+    """Any solver qpsolvers lists as available."""
+    native: bool = True
+    """Use the warm-started native path for daqp / proxqp."""
+    regularization: float = 1e-9
+    """epsilon on |nu_dot|^2."""
+    wheel_torque_limit: float | None = None
+    """|tau_wheel| bound [N m]; None: the model's effortLimit (inf for the generated platform)."""
+    wheel_speed_limit: float | None = None
+    """|theta_wheel_dot| bound [rad/s]; None: no bound."""
+    position_horizon: float = 0.2
+    """Braking look-ahead H of the joint position limits [s]."""
+    position_margin: float = 0.01
+    """Distance kept from each joint position limit [rad]."""
+    velocity_scale: float = 0.95
+    """Fraction of the joint velocity limits the QP may command."""
+    hold_arm: bool = False
+    """Hold the arm (nu_dot_arm = 0): the platform-only consistency mode."""
+    fallback_rate: float = 10.0
+    """Deceleration rate of the safe stop [1/s]."""
+
+    def __post_init__(self) -> None:
+        _positive("period", self.period)
+        if not (isinstance(self.substeps, int) and self.substeps >= 1):
+            raise ParameterError(
+                f"QpSettings.substeps must be an integer >= 1, got {self.substeps!r}"
+            )
+        if not (isinstance(self.delay, int) and self.delay >= 0):
+            raise ParameterError(f"QpSettings.delay must be an integer >= 0, got {self.delay!r}")
+        for name in ("manipulability_gain", "manipulability_damping", "yaw_damping"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value >= 0.0):
+                raise ParameterError(f"QpSettings.{name} must be >= 0, got {value!r}")
+        for name in ("position_horizon", "velocity_scale", "fallback_rate"):
+            _positive(name, getattr(self, name))
+        _positive("wheel_torque_limit", self.wheel_torque_limit, allow_none=True)
+        _positive("wheel_speed_limit", self.wheel_speed_limit, allow_none=True)
+        if not (math.isfinite(self.regularization) and self.regularization >= 0.0):
+            raise ParameterError(
+                f"QpSettings.regularization must be >= 0, got {self.regularization!r}"
+            )
+        if not (math.isfinite(self.position_margin) and self.position_margin >= 0.0):
+            raise ParameterError(
+                f"QpSettings.position_margin must be >= 0 rad, got {self.position_margin!r}"
+            )
+        check_solver(self.solver)
+
+    def paper_settings(self) -> SimulationSettings:
+        """Return the settings of the paper's controller that supplies P_r's v."""
+        return SimulationSettings(
+            period=self.period,
+            substeps=self.substeps,
+            delay=self.delay,
+            smoothing=self.smoothing,
+            gains=self.gains,
+            smoothing_enabled=self.smoothing_enabled,
+        )

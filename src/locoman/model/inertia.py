@@ -1,0 +1,118 @@
+r"""Physical validity of inertial parameters, for URDF files and Pinocchio models.
+
+A rigid body's inertial is valid when its mass is positive and its rotational
+inertia about the centre of mass is positive definite with principal moments
+that satisfy the triangle inequality :math:`a + b \ge c` (each moment is a sum
+of two second moments of the mass distribution).  Pinocchio accepts invalid
+inertials silently and merges links on fixed joints into their parent, so
+:func:`check_urdf_inertials` reads the file itself and checks every link, and
+:func:`check_model_inertias` checks what a loaded model will simulate.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import xml.etree.ElementTree as ET
+
+import numpy as np
+import pinocchio as pin
+from numpy.typing import ArrayLike
+
+from locoman.errors import InertiaError, ModelError
+
+_RTOL = 1e-12
+"""Relative tolerance: a thin disk sits exactly on the triangle-inequality boundary."""
+
+_INERTIA_ATTRIBUTES = ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")
+
+
+def check_inertial(mass: float, inertia: ArrayLike, where: str) -> None:
+    """Return None if (mass, 3x3 inertia about the COM) is physically valid, else raise.
+
+    :raises InertiaError: naming ``where``, the bad value and the fix.
+    """
+    if not (math.isfinite(mass) and mass > 0.0):
+        raise InertiaError(
+            f"{where}: mass must be > 0, got {mass!r}; give the link its real mass "
+            "(a massless frame belongs on a fixed joint without <inertial>)"
+        )
+    matrix = np.asarray(inertia, dtype=float)
+    if matrix.shape != (3, 3) or not np.all(np.isfinite(matrix)):
+        raise InertiaError(f"{where}: inertia must be a finite 3x3 matrix, got {matrix.tolist()}")
+    scale = float(np.max(np.abs(matrix)))
+    if not np.allclose(matrix, matrix.T, rtol=0.0, atol=_RTOL * scale):
+        raise InertiaError(f"{where}: inertia must be symmetric, got {matrix.tolist()}")
+    a, b, c = np.linalg.eigvalsh(matrix)
+    moments = f"({a:.6g}, {b:.6g}, {c:.6g})"
+    if a <= _RTOL * abs(c):
+        raise InertiaError(
+            f"{where}: inertia must be positive definite, its principal moments are {moments}; "
+            "compute it from the link's shape about its centre of mass "
+            "(e.g. pinocchio.Inertia.FromBox)"
+        )
+    if a + b < c * (1.0 - _RTOL):
+        raise InertiaError(
+            f"{where}: principal moments {moments} violate the triangle inequality a + b >= c, "
+            "which every rigid body satisfies; correct the inertia (a typo or a value taken "
+            "about another point or axis is the usual cause)"
+        )
+
+
+def check_model_inertias(model: pin.Model, source: str) -> None:
+    """Return None if every moving body of ``model`` (joint index >= 1) is valid, else raise.
+
+    :param source: the file or description the model came from, for the message.
+    :raises InertiaError: naming ``source``, the joint and its link.
+    """
+    for joint in range(1, model.njoints):
+        links = [
+            frame.name
+            for frame in model.frames
+            if frame.type == pin.FrameType.BODY and frame.parentJoint == joint
+        ]
+        where = f"{source}: joint '{model.names[joint]}' (link '{links[0] if links else '?'}')"
+        body = model.inertias[joint]
+        check_inertial(float(body.mass), body.inertia, where)
+
+
+def check_urdf_inertials(path: str | os.PathLike[str]) -> None:
+    """Return None if every ``<inertial>`` in the URDF file at ``path`` is valid, else raise.
+
+    :raises ModelError: the file is missing or not well-formed XML.
+    :raises InertiaError: naming the file and the link.
+    """
+    try:
+        root = ET.parse(path).getroot()
+    except FileNotFoundError:
+        raise ModelError(f"URDF file '{path}' does not exist; check the path") from None
+    except ET.ParseError as exc:
+        raise ModelError(f"'{path}' is not well-formed XML ({exc}); fix the file") from None
+    for link in root.iter("link"):
+        inertial = link.find("inertial")
+        if inertial is None:
+            continue
+        where = f"{path}: link '{link.get('name')}'"
+        mass_element = inertial.find("mass")
+        inertia_element = inertial.find("inertia")
+        if mass_element is None or inertia_element is None:
+            raise InertiaError(f"{where}: <inertial> needs both <mass> and <inertia>; add them")
+        try:
+            mass = float(mass_element.get("value", "nan"))
+            values = {key: float(inertia_element.get(key, "nan")) for key in _INERTIA_ATTRIBUTES}
+        except ValueError as exc:
+            raise InertiaError(f"{where}: unreadable inertial value ({exc}); fix it") from None
+        missing = [key for key, value in values.items() if math.isnan(value)]
+        if missing:
+            raise InertiaError(f"{where}: <inertia> lacks {', '.join(missing)}; add them")
+        check_inertial(mass, _inertia_matrix(values), where)
+
+
+def _inertia_matrix(v: dict[str, float]) -> np.ndarray:
+    return np.array(
+        [
+            [v["ixx"], v["ixy"], v["ixz"]],
+            [v["ixy"], v["iyy"], v["iyz"]],
+            [v["ixz"], v["iyz"], v["izz"]],
+        ]
+    )

@@ -1,0 +1,133 @@
+"""The arm's preferred configuration and the reference point P_r it defines (section 4).
+
+The preferred configuration maximizes the manipulability ``w`` of the guided
+point within the joint limits; for the paper's planar arm it is the declared
+theta1 = -45 deg, theta2 = +90 deg.  The reference point is the guided point's
+horizontal position at that configuration, in the platform frame: eqs.
+(46)-(47), generalized to spatial arms.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+import scipy.optimize
+
+from locoman.errors import SingularityError
+
+from .constraints import joint_axis
+from .robot import MobileManipulator
+
+
+@dataclass(frozen=True)
+class ReferencePoint:
+    """The preferred arm configuration and the reference point it defines."""
+
+    arm_configuration: np.ndarray
+    """Preferred arm joint values [rad], in the order of ``robot.arm_joints``."""
+    position_platform: np.ndarray
+    """(x_r^c, y_r^c): P_r in the platform frame [m] (eqs. (46)-(47))."""
+    height: float
+    """Height of the guided point above the ground at the preferred configuration [m]."""
+    manipulability: float
+    """w_max: manipulability at the preferred configuration (eq. (43))."""
+
+
+def arm_configuration(robot: MobileManipulator, arm: np.ndarray) -> np.ndarray:
+    """Return the Pinocchio q with the platform at the origin and the arm at ``arm`` [rad]."""
+    theta = np.zeros(robot.model.nv)
+    theta[robot.arm_v] = arm
+    return robot.coordinates.to_configuration(theta)
+
+
+def _finite_limits(robot: MobileManipulator) -> tuple[np.ndarray, np.ndarray]:
+    lo, hi = robot.arm_limits()
+    return np.where(np.isfinite(lo), lo, -np.pi), np.where(np.isfinite(hi), hi, np.pi)
+
+
+def preferred_configuration(
+    robot: MobileManipulator, starts: int = 12, seed: int = 0
+) -> tuple[np.ndarray, float]:
+    """Return (arm joint values [rad], w) maximizing w within the joint limits.
+
+    A declared preference (planar2) is returned as is.  Otherwise L-BFGS-B with
+    the analytic gradient runs from the neutral configuration and ``starts``
+    seeded random ones, over the joints that move the guided point; the others
+    stay neutral.  If the first arm joint turns about the vertical (so it does
+    not change w), it is then set so that the guided point lies straight ahead
+    of the flange, which keeps P_r in front of the wheel axle.
+    """
+    manip = robot.reference_manipulability
+    n = robot.n_arm
+    if robot.preferred is not None:
+        arm = np.array(robot.preferred, dtype=float)
+        return arm, manip.value(arm_configuration(robot, arm))
+    k = robot.manipulability_joints
+    lo, hi = _finite_limits(robot)
+    centre = np.clip(np.zeros(n), lo, hi)
+
+    def negative(x: np.ndarray) -> tuple[float, np.ndarray]:
+        arm = centre.copy()
+        arm[:k] = x
+        w, grad = manip.value_and_gradient(arm_configuration(robot, arm))
+        return -w, -grad
+
+    rng = np.random.default_rng(seed)
+    guesses = [centre[:k]] + [rng.uniform(lo[:k], hi[:k]) for _ in range(starts)]
+    for g in guesses[1:]:
+        g[0] = centre[0]
+    best = None
+    for x0 in guesses:
+        res = scipy.optimize.minimize(
+            negative, x0, jac=True, method="L-BFGS-B", bounds=list(zip(lo[:k], hi[:k], strict=True))
+        )
+        if best is None or res.fun < best.fun:
+            best = res
+    arm = centre.copy()
+    arm[:k] = best.x
+    arm = _face_forward(robot, arm, lo, hi)
+    wrapped = np.remainder(arm + np.pi, 2 * np.pi) - np.pi
+    arm = np.where((wrapped >= lo) & (wrapped <= hi), wrapped, arm)
+    return arm, manip.value(arm_configuration(robot, arm))
+
+
+def _face_forward(
+    robot: MobileManipulator, arm: np.ndarray, lo: np.ndarray, hi: np.ndarray
+) -> np.ndarray:
+    model = robot.model
+    first = model.getJointId(robot.arm_joints[0])
+    q = arm_configuration(robot, arm)
+    pin.framesForwardKinematics(model, robot.data, q)
+    axis_world = robot.data.oMi[first].rotation @ joint_axis(model, first)
+    if abs(abs(axis_world[2]) - 1.0) > 1e-9:
+        return arm
+    origin = robot.data.oMi[first].translation
+    point = robot.data.oMf[robot.guided_frame_id].translation
+    bearing = np.arctan2(point[1] - origin[1], point[0] - origin[0])
+    turned = arm.copy()
+    turned[0] = arm[0] - np.sign(axis_world[2]) * bearing
+    return turned if lo[0] <= turned[0] <= hi[0] else arm
+
+
+def reference_point(robot: MobileManipulator) -> ReferencePoint:
+    """Return the preferred configuration and P_r (eqs. (46)-(47)); refuse P_r on the axle."""
+    arm, w = preferred_configuration(robot)
+    q = arm_configuration(robot, arm)
+    position = robot.frame_placement(q, robot.guided_frame_id).translation
+    point = ReferencePoint(arm, position[:2].copy(), float(position[2]), w)
+    check_off_axle(robot, point.position_platform)
+    return point
+
+
+def check_off_axle(robot: MobileManipulator, position_platform: np.ndarray) -> None:
+    """Raise SingularityError if P_r lies on the wheel axis (det of eq. (34) vanishes)."""
+    axle_x = robot.constraints.axle_midpoint[0]
+    gap = float(position_platform[0] - axle_x)
+    if abs(gap) < 1e-6:
+        raise SingularityError(
+            f"reference point x_r^c = {position_platform[0]:.6g} m lies on the wheel axis "
+            f"(x = {axle_x:.6g} m in the platform frame): the decoupling matrix (34) is "
+            "singular; move P_r off the axle (x_r^c != -d)"
+        )

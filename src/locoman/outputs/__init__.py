@@ -1,0 +1,1 @@
+"""What a run leaves behind: metrics, CSV, figures, meshcat scenes and reports."""

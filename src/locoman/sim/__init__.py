@@ -1,0 +1,1 @@
+"""The simulated world: plants, the operator, sensor faults, recorders and the loop."""

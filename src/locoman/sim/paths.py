@@ -1,0 +1,393 @@
+"""The operator's path: the desired world position of the arm's end point over time.
+
+Section 5 of the paper drags the end point at constant speed along three
+paths (Figure 2): (i) a straight line perpendicular to the X axis, the
+platform's initial heading (:func:`line_path`); (ii) a forward line slanting
+by 45 degrees from the X axis (:func:`slant_path`); (iii) a general curved
+path (:func:`curve_path`).  A recorded or hand-made path can be read from CSV
+(:class:`CsvPath`); :func:`make_path` resolves a name or a file.
+
+Every path is a function of time ``t`` [s] on ``[0, duration]`` giving world
+coordinates [m]; before 0 it holds its start, after ``duration`` its end.
+"""
+
+from __future__ import annotations
+
+import math
+import numbers
+from abc import ABC, abstractmethod
+from collections.abc import Callable, Sequence
+from pathlib import Path
+
+import numpy as np
+from scipy.interpolate import CubicSpline
+
+from locoman.errors import TrajectoryError
+
+BUILT_IN_PATHS = ("line", "slant", "curve")
+"""Names :func:`make_path` resolves without a file."""
+
+_COLUMNS = ("t", "x", "y", "z")
+_MIN_ROWS = 4  # a not-a-knot cubic spline needs four points to be a true cubic
+_PLANE = np.eye(2, 3)  # embeds planar (x, y) offsets in world (x, y, z)
+
+
+class OperatorPath(ABC):
+    """A path of the end point in the world frame, parameterised by time."""
+
+    duration: float
+    """Time at which the path ends and holds its last point [s]."""
+
+    def position(self, t: float | np.ndarray) -> np.ndarray:
+        """Return the world position [m] at time ``t``: shape (3,), or ``t.shape + (3,)``."""
+        times = np.asarray(t, dtype=float)
+        clipped = np.minimum(np.maximum(times.reshape(-1), 0.0), self.duration)
+        return self._positions(clipped).reshape(times.shape + (3,))
+
+    @property
+    def start(self) -> np.ndarray:
+        """Return the position at t = 0 [m]."""
+        return self.position(0.0)
+
+    @abstractmethod
+    def _positions(self, times: np.ndarray) -> np.ndarray:
+        """Return the (k, 3) positions at the (k,) times, all within [0, duration]."""
+
+
+def _as_point(p0: Sequence[float] | np.ndarray) -> np.ndarray:
+    """Return p0 as a finite (3,) array; a planar (2,) point gets z = 0."""
+    point = np.asarray(p0, dtype=float)
+    if point.shape == (2,):
+        point = np.append(point, 0.0)
+    if point.shape != (3,):
+        raise TrajectoryError(f"start point p0 must have shape (3,) or (2,), got {point.shape}")
+    if not np.all(np.isfinite(point)):
+        raise TrajectoryError(f"start point p0 must be finite, got {point.tolist()}")
+    return point
+
+
+def _require_positive(name: str, value: float, fix: str) -> float:
+    if not (isinstance(value, numbers.Real) and math.isfinite(value) and value > 0.0):
+        raise TrajectoryError(f"path {name} must be a positive finite number, got {value!r}; {fix}")
+    return float(value)
+
+
+def _speed_and_duration(speed: float, duration: float) -> tuple[float, float]:
+    return (
+        _require_positive("speed", speed, "the default operator speed is 0.1 m/s"),
+        _require_positive("duration", duration, "give the path's duration in s, e.g. 20"),
+    )
+
+
+class ConstantSpeedPath(OperatorPath):
+    """``p(t) = p0 + (c(s), 0)`` with arc length ``s = speed * t``, so ``|dp/dt| = speed``.
+
+    ``curve`` maps arc lengths (k,) to planar offsets (k, 2) and must have unit
+    speed, ``|dc/ds| = 1``, and ``c(0) = 0``.
+    """
+
+    def __init__(
+        self,
+        p0: Sequence[float] | np.ndarray,
+        speed: float,
+        duration: float,
+        curve: Callable[[np.ndarray], np.ndarray],
+    ) -> None:
+        self.p0 = _as_point(p0)
+        self.speed, self.duration = _speed_and_duration(speed, duration)
+        self.curve = curve
+
+    def _positions(self, times: np.ndarray) -> np.ndarray:
+        return self.p0 + self.curve(self.speed * times) @ _PLANE
+
+
+class StraightLine:
+    """Unit-speed straight line from the origin along ``direction`` (normalised)."""
+
+    def __init__(self, direction: Sequence[float]) -> None:
+        d = np.asarray(direction, dtype=float)
+        self.direction = d / np.linalg.norm(d)
+
+    def __call__(self, s: np.ndarray) -> np.ndarray:
+        """Return the (k, 2) points at arc lengths s (k,)."""
+        return s[:, None] * self.direction
+
+
+class SinusoidalHeading:
+    """Unit-speed planar curve with heading ``theta(s) = A sin(2 pi s / L)`` from the origin.
+
+    It starts towards +X, turns left to ``A`` at ``s = L/4``, back and right to
+    ``-A`` at ``3L/4``; its curvature ``theta'(s)`` is smooth and changes sign.
+    The position ``c(s) = int_0^s (cos theta, sin theta) du`` is tabulated once
+    on a grid and completed within the grid cell by Gauss-Legendre quadrature,
+    exact to rounding, so ``|dc/ds| = 1`` holds to rounding too.
+    """
+
+    _NODES, _WEIGHTS = np.polynomial.legendre.leggauss(8)
+
+    def __init__(self, amplitude: float, wavelength: float, length: float) -> None:
+        self.amplitude = float(amplitude)
+        self.wavelength = float(wavelength)
+        # 8 Gauss-Legendre nodes per cell of at most 1/64 wavelength: exact to rounding.
+        self._cells = max(256, math.ceil(64.0 * length / wavelength))
+        self._cell = length / self._cells
+        grid = np.arange(self._cells) * self._cell
+        cells = self._integral(grid, np.full_like(grid, self._cell))
+        self._table = np.vstack([np.zeros(2), np.cumsum(cells, axis=0)])
+
+    def heading(self, s: np.ndarray) -> np.ndarray:
+        """Return the heading angle [rad] at arc lengths s."""
+        return self.amplitude * np.sin(2.0 * np.pi * np.asarray(s) / self.wavelength)
+
+    def _integral(self, a: np.ndarray, width: np.ndarray) -> np.ndarray:
+        """Return int_a^{a + width} (cos theta, sin theta) du for each (a, width), shape (k, 2)."""
+        half = 0.5 * width[:, None]
+        theta = self.heading(a[:, None] + half * (self._NODES + 1.0))
+        return half * np.stack([np.cos(theta) @ self._WEIGHTS, np.sin(theta) @ self._WEIGHTS], 1)
+
+    def __call__(self, s: np.ndarray) -> np.ndarray:
+        """Return the (k, 2) points at arc lengths s (k,)."""
+        k = np.clip((s // self._cell).astype(int), 0, self._cells)
+        a = k * self._cell
+        return self._table[k] + self._integral(a, s - a)
+
+
+class RandomSmoothHeading(SinusoidalHeading):
+    """Unit-speed curve whose heading is a seeded sum of sinusoids, starting towards +X.
+
+    ``theta(s) = sum_k a_k (sin(2 pi s / L_k + p_k) - sin p_k)`` with wavelengths
+    ``L_k`` in [``shortest``, 8 ``shortest``] and amplitudes ``a_k`` summing to
+    ``max_heading``, so ``|theta| <= 2 max_heading``: smooth (every derivative
+    continuous), turning both ways.
+    """
+
+    def __init__(
+        self,
+        length: float,
+        seed: int = 0,
+        shortest: float = 3.0,
+        max_heading: float = math.pi / 3.0,
+        terms: int = 4,
+    ) -> None:
+        rng = np.random.default_rng(seed)
+        self._wavelengths = shortest * np.exp(rng.uniform(0.0, math.log(8.0), terms))
+        self._phases = rng.uniform(0.0, 2.0 * np.pi, terms)
+        weights = rng.uniform(0.5, 1.0, terms)
+        self._amplitudes = max_heading * weights / weights.sum()
+        super().__init__(max_heading, float(self._wavelengths.min()), length)
+
+    def heading(self, s: np.ndarray) -> np.ndarray:
+        """Return the heading angle [rad] at arc lengths s."""
+        s = np.asarray(s, dtype=float)[..., None]
+        angles = 2.0 * np.pi * s / self._wavelengths + self._phases
+        return (self._amplitudes * (np.sin(angles) - np.sin(self._phases))).sum(axis=-1)
+
+
+def random_smooth_path(
+    p0: Sequence[float], speed: float = 0.1, duration: float = 3600.0, seed: int = 0
+) -> OperatorPath:
+    """Return a long random smooth path at constant speed (soak tests): see RandomSmoothHeading."""
+    length = math.prod(_speed_and_duration(speed, duration))
+    return ConstantSpeedPath(p0, speed, duration, RandomSmoothHeading(length, seed))
+
+
+def line_path(p0: Sequence[float], speed: float = 0.1, duration: float = 20.0) -> OperatorPath:
+    """Return path (i): a straight line towards +Y, perpendicular to the X axis."""
+    return ConstantSpeedPath(p0, speed, duration, StraightLine((0.0, 1.0)))
+
+
+def slant_path(p0: Sequence[float], speed: float = 0.1, duration: float = 20.0) -> OperatorPath:
+    """Return path (ii): a straight line forward at 45 degrees from the X axis."""
+    return ConstantSpeedPath(p0, speed, duration, StraightLine((1.0, 1.0)))
+
+
+def curve_path(
+    p0: Sequence[float],
+    speed: float = 0.1,
+    duration: float = 20.0,
+    amplitude: float = math.pi / 4.0,
+    wavelength: float | None = None,
+) -> OperatorPath:
+    """Return path (iii): a smooth S curve starting towards +X (see :class:`SinusoidalHeading`).
+
+    The heading swings by ``amplitude`` [rad] each way; ``wavelength`` [m]
+    defaults to the path's length, one left and one right turn.
+    """
+    length = math.prod(_speed_and_duration(speed, duration))
+    if not (isinstance(amplitude, numbers.Real) and 0.0 < amplitude < math.pi / 2.0):
+        raise TrajectoryError(
+            "curve amplitude must be in (0, pi/2) rad so that the path keeps moving "
+            f"forward, got {amplitude!r}; the default is pi/4"
+        )
+    wavelength = length if wavelength is None else wavelength
+    _require_positive("wavelength", wavelength, "leave it unset to use the path's length")
+    return ConstantSpeedPath(p0, speed, duration, SinusoidalHeading(amplitude, wavelength, length))
+
+
+def path_targets(
+    path: OperatorPath, t: float, h: float = 1e-4
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Return the path's (position [m], velocity [m/s], acceleration [m/s^2]) at ``t``.
+
+    Second-order finite differences, one-sided at the ends of ``[0, duration]``
+    so that the path's start and stop are not smeared into a huge acceleration.
+    """
+    if t - h < 0.0:
+        p0, p1, p2 = path.position(np.array([t, t + h, t + 2 * h]))
+        return p0, (-3 * p0 + 4 * p1 - p2) / (2 * h), (p0 - 2 * p1 + p2) / h**2
+    if t + h > path.duration:
+        p0, p1, p2 = path.position(np.array([t, t - h, t - 2 * h]))
+        return p0, (3 * p0 - 4 * p1 + p2) / (2 * h), (p0 - 2 * p1 + p2) / h**2
+    pm, p0, pp = path.position(np.array([t - h, t, t + h]))
+    return p0, (pp - pm) / (2 * h), (pp - 2 * p0 + pm) / h**2
+
+
+class CsvPath(OperatorPath):
+    """A path through samples (t, x, y, z), interpolated by a C2 cubic spline.
+
+    Time is measured from the first sample, so ``duration`` is the last time
+    minus the first.  A cubic spline (not PCHIP) is used because the
+    controller differentiates the path twice; a path with corners should be
+    sampled densely there to limit overshoot.
+    """
+
+    def __init__(self, times: np.ndarray, positions: np.ndarray, *, source: str = "arrays") -> None:
+        t = np.asarray(times, dtype=float)
+        p = np.asarray(positions, dtype=float)
+        if t.ndim != 1 or p.shape != (t.size, 3):
+            raise TrajectoryError(
+                f"{source}: need times (n,) and positions (n, 3), got {t.shape} and {p.shape}"
+            )
+        _check_samples(t, p, source, [f"row {i}" for i in range(t.size)])
+        self.source = source
+        self.times = t - t[0]
+        self.positions = p
+        self.duration = float(self.times[-1])
+        self._spline = CubicSpline(self.times, p, axis=0)
+
+    def _positions(self, times: np.ndarray) -> np.ndarray:
+        return self._spline(times)
+
+    def shifted_to(self, p0: Sequence[float] | np.ndarray) -> CsvPath:
+        """Return this path translated so that it starts at ``p0``."""
+        offset = _as_point(p0) - self.positions[0]
+        return CsvPath(self.times, self.positions + offset, source=self.source)
+
+    @classmethod
+    def from_file(cls, path: str | Path, *, default_z: float = 0.0) -> CsvPath:
+        """Return the path read from a CSV file with columns ``t,x,y[,z]``.
+
+        The header line ``t,x,y`` or ``t,x,y,z`` is optional; blank lines and
+        lines starting with ``#`` are skipped.  Times in s, positions in world
+        coordinates in m; without a z column, z is ``default_z``.  Every
+        problem is reported with the file and the line.
+        """
+        file = Path(path)
+        if not file.is_file():
+            raise TrajectoryError(
+                f"operator path file {str(file)!r} does not exist or is not a file; "
+                f"give a CSV file with columns t,x,y[,z] or one of {', '.join(BUILT_IN_PATHS)}"
+            )
+        try:
+            text = file.read_text(encoding="utf-8")
+        except (OSError, UnicodeDecodeError) as exc:
+            raise TrajectoryError(f"{file}: cannot read the file: {exc}") from exc
+        rows, lines = _parse_rows(text, str(file))
+        t = np.array([r[0] for r in rows])
+        xyz = np.array([r[1:] if len(r) == 4 else (*r[1:], default_z) for r in rows])
+        labels = [f"line {n}" for n in lines]
+        _check_samples(t, xyz.reshape(-1, 3), str(file), labels)
+        return cls(t, xyz, source=str(file))
+
+
+def _parse_rows(text: str, source: str) -> tuple[list[list[float]], list[int]]:
+    """Return the numeric rows of a CSV text and their line numbers (header checked, dropped)."""
+    rows: list[list[float]] = []
+    lines: list[int] = []
+    width = 0
+    for number, line in enumerate(text.splitlines(), start=1):
+        if not line.strip() or line.lstrip().startswith("#"):
+            continue
+        fields = [f.strip() for f in line.split(",")]
+        if not rows and width == 0 and not _is_number(fields[0]):
+            if [f.lower() for f in fields] not in (list(_COLUMNS[:3]), list(_COLUMNS)):
+                raise TrajectoryError(
+                    f"{source}: line {number}: header must be 't,x,y' or 't,x,y,z', got {line!r}"
+                )
+            width = len(fields)
+            continue
+        width = width or len(fields)
+        if width not in (3, 4) or len(fields) != width:
+            expected = f"{width} columns" if width in (3, 4) else "3 or 4 columns"
+            raise TrajectoryError(
+                f"{source}: line {number}: expected {expected} (t,x,y[,z]), "
+                f"got {len(fields)}; give every row the same columns"
+            )
+        values = []
+        for column, field in zip(_COLUMNS[:width], fields, strict=True):
+            if not _is_number(field):
+                raise TrajectoryError(
+                    f"{source}: line {number}, column {column!r}: {field!r} is not a number"
+                )
+            values.append(float(field))
+        rows.append(values)
+        lines.append(number)
+    return rows, lines
+
+
+def _is_number(field: str) -> bool:
+    try:
+        float(field)
+    except ValueError:
+        return False
+    return True
+
+
+def _check_samples(t: np.ndarray, p: np.ndarray, source: str, labels: Sequence[str]) -> None:
+    """Raise TrajectoryError unless there are >= 4 finite samples with increasing times."""
+    if t.size < _MIN_ROWS:
+        raise TrajectoryError(
+            f"{source}: too few rows: got {t.size}, need >= {_MIN_ROWS} for a cubic spline"
+        )
+    bad = ~np.isfinite(np.column_stack([t, p]))
+    if bad.any():
+        row, column = np.argwhere(bad)[0]
+        value = t[row] if column == 0 else p[row, column - 1]
+        raise TrajectoryError(
+            f"{source}: {labels[row]}, column {_COLUMNS[column]!r}: value {value} is not finite"
+        )
+    steps = np.flatnonzero(np.diff(t) <= 0.0)
+    if steps.size:
+        i = steps[0] + 1
+        raise TrajectoryError(
+            f"{source}: {labels[i]}: time {t[i]} is not greater than {t[i - 1]} on "
+            f"{labels[i - 1]}; times must be strictly increasing"
+        )
+
+
+def make_path(
+    name_or_file: str | Path,
+    p0: Sequence[float] | np.ndarray,
+    speed: float = 0.1,
+    duration: float = 20.0,
+    *,
+    shift_to_p0: bool = False,
+) -> OperatorPath:
+    """Return the built-in path ``'line'``, ``'slant'`` or ``'curve'``, or the path in a CSV file.
+
+    A CSV path keeps its own timing (``speed`` and ``duration`` are ignored)
+    and its world coordinates; a missing z column takes ``p0``'s z, and
+    ``shift_to_p0`` translates the whole path so that it starts at ``p0``.
+    """
+    name = str(name_or_file)
+    builders = {"line": line_path, "slant": slant_path, "curve": curve_path}
+    if name in builders:
+        return builders[name](p0, speed, duration)
+    if not (name.lower().endswith(".csv") or Path(name).exists()):
+        raise TrajectoryError(
+            f"unknown path {name!r}: valid names are "
+            f"{', '.join(repr(n) for n in BUILT_IN_PATHS)}, or the name of a .csv file"
+        )
+    point = _as_point(p0)
+    path = CsvPath.from_file(name, default_z=float(point[2]))
+    return path.shifted_to(point) if shift_to_p0 else path
