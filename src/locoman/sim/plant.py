@@ -1,0 +1,103 @@
+r"""What a plant is: the physics of one robot, and what its sensors read.
+
+A plant owns its own model of the robot (it may differ from the controller's: a
+mass error, a contact model, another engine).  The loop (:func:`locoman.sim.loop.run`)
+talks to it only through :class:`Plant`:
+
+- :meth:`Plant.reset` puts the robot at rest in its initial coordinates;
+- :meth:`Plant.apply_operator` gives it what the operator does this period
+  (:class:`OperatorAction`: the hand's target, later a force);
+- :meth:`Plant.step` advances the physics by ``dt`` with the torques held;
+- :meth:`Plant.read_sensors` returns what hardware would give
+  (:class:`SensorReading`);
+- :meth:`Plant.true_state` returns the truth, for scoring only (:class:`PlantState`).
+
+Coordinates follow :mod:`locoman.model.coordinates`: ``theta`` has one entry per
+velocity of the *controller's* robot model (``x_c, y_c, phi`` world frame, then the
+wheels and the arm joints at their model indices, angles unwrapped), and the reduced
+rates are ``nu = (theta_r_dot, theta_l_dot, arm rates...)`` with
+:math:`\dot\theta = G(\theta)\,S\,\nu`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Protocol, runtime_checkable
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class OperatorAction:
+    """What the operator does during one control period.
+
+    ``hand`` is where the operator's hand is [m, world frame], with its velocity
+    [m/s] and acceleration [m/s^2].  A kinematic operator (``path`` mode) makes the
+    arm's guided point follow it; a pulling operator joins it to the end effector
+    by a spring-damper.
+    """
+
+    time: float
+    hand: np.ndarray
+    hand_velocity: np.ndarray
+    hand_acceleration: np.ndarray
+    event: str | None = None
+    """An operator-side fault acting now (e.g. ``"hand_jerk"``), counted in the log."""
+
+
+@dataclass(frozen=True)
+class SensorReading:
+    """What the robot's sensors give at one instant (SI units, radians).
+
+    ``pose`` is an ideal pose sensor (x_c, y_c, phi) that passes the plant's true
+    pose through; it exists for the paper's setting and for tests.  A controller that
+    dead-reckons its odometry uses only the wheel encoders.
+    """
+
+    time: float
+    wheel_angles: np.ndarray
+    """(2,) encoder angles theta_r, theta_l [rad], unwrapped."""
+    wheel_rates: np.ndarray
+    """(2,) encoder rates [rad/s]."""
+    arm_positions: np.ndarray
+    """(n_arm,) joint readings [rad, or m for a prismatic joint]."""
+    arm_rates: np.ndarray
+    """(n_arm,) joint rates [rad/s or m/s]."""
+    pose: np.ndarray | None = None
+    """(3,) x_c, y_c, phi of an ideal pose sensor [m, rad], or None."""
+    wrench: np.ndarray | None = None
+    """(6,) a wrist force/torque reading (force first) [N, N m], or None."""
+
+
+@dataclass(frozen=True)
+class PlantState:
+    """The plant's true state, for scoring only: controllers never see it."""
+
+    theta: np.ndarray
+    """(nv,) generalized coordinates of the controller's robot model."""
+    nu: np.ndarray
+    """(2 + n_arm,) wheel rates then arm rates."""
+    acceleration: np.ndarray | None = None
+    """(2 + n_arm,) d nu/dt at this instant, where the plant computes it (for the ÿ = v check)."""
+    extras: dict = field(default_factory=dict)
+    """Plant-specific diagnostics (slip at the contacts, operator force, ...), all floats."""
+
+
+@runtime_checkable
+class Plant(Protocol):
+    """The physics of one robot (see the module docstring)."""
+
+    def reset(self, theta: np.ndarray) -> None:
+        """Put the robot at rest at the coordinates ``theta``."""
+
+    def apply_operator(self, action: OperatorAction) -> None:
+        """Set what the operator does until the next call."""
+
+    def step(self, torques: np.ndarray, dt: float) -> None:
+        """Advance by ``dt`` [s] with ``torques`` (wheels then arm joints) [N m] held."""
+
+    def read_sensors(self) -> SensorReading:
+        """Return what the sensors read now."""
+
+    def true_state(self) -> PlantState:
+        """Return the true state now."""
