@@ -46,3 +46,7 @@ class SolverError(LocomanError):
 
 class OutputError(LocomanError):
     """Results cannot be written where the user asked."""
+
+
+class InstabilityError(LocomanError):
+    """A simulation went unstable (non-finite state, physics-engine warnings); names the time."""
