@@ -1,0 +1,258 @@
+r"""The MuJoCo model of a mobile manipulator: its URDF loaded with ``MjSpec`` and edited in code.
+
+:func:`build_mujoco_model` reads the same robot description the controller's
+Pinocchio model comes from (:func:`robot_urdf`) and adds what a URDF does not say:
+
+- a floor, and a free joint on ``base_link`` (the platform is no longer held on the
+  plane: it rests on its wheels and casters);
+- each driving wheel touches the floor at one point: its collision cylinder becomes a
+  sphere of the same radius at the same centre.  A 50 mm wide cylinder touches at both
+  rim edges and its friction resists yaw (scrub); the controller's model, like the
+  paper's, is a rolling disk with a point contact;
+- the casters are frictionless spheres (``condim`` 1, with a priority so the floor's
+  friction does not win the mixing): a swivel caster offers no lateral resistance
+  worth modelling at these speeds;
+- only wheels and casters collide, and only with the floor;
+- torque motors on both wheels and every arm joint, and encoder sensors
+  (joint angle and rate) on the same joints.
+
+Contact parameters (:class:`ContactSettings`) are explained in ``docs/physics.md``.
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+import xml.etree.ElementTree as ET
+from dataclasses import dataclass
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+from locoman.errors import ModelError, ParameterError
+from locoman.model.robot import MobileManipulator, wheel_cylinder
+
+_PRIMITIVES = ("box", "cylinder", "sphere", "capsule")
+_FLOOR_BIT = 1  # contacts have it in contype, the floor in conaffinity: nothing else collides
+
+
+@dataclass(frozen=True)
+class ContactSettings:
+    """Physics step and contact parameters of the MuJoCo plant (SI units)."""
+
+    friction: float = 1.0
+    """mu: Coulomb friction between driving wheels and floor."""
+    timestep: float = 0.001
+    """Physics step [s]; must divide the control period."""
+    time_constant: float = 0.005
+    """Contact stiffness as MuJoCo's ``solref`` time constant [s] (>= 2 physics steps)."""
+    caster_time_constant: float = 0.05
+    """The casters' contact time constant [s]: much softer than the wheels', a suspension
+    that leaves most of the weight on the driving wheels, where traction needs it."""
+    damping_ratio: float = 1.0
+    """Contact damping ratio (``solref``'s second entry): 1 is critically damped."""
+    impratio: float = 10.0
+    """Frictional over normal impedance (elliptic cones): > 1 stiffens friction, less creep."""
+
+    def __post_init__(self) -> None:
+        names = ("friction", "timestep", "time_constant", "caster_time_constant")
+        for name in names + ("damping_ratio", "impratio"):
+            value = getattr(self, name)
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0.0):
+                raise ParameterError(
+                    f"contact {name} must be a positive finite number, got {value!r}"
+                )
+        if self.time_constant < 2.0 * self.timestep:
+            raise ParameterError(
+                f"contact time constant {self.time_constant} s is shorter than two physics steps "
+                f"({2.0 * self.timestep} s); MuJoCo would stiffen it silently: raise it or take a "
+                "smaller physics step"
+            )
+
+    def substeps(self, period: float) -> int:
+        """Return how many physics steps make one control ``period`` [s].
+
+        :raises ParameterError: the physics step does not divide the period.
+        """
+        n = round(period / self.timestep)
+        if n < 1 or abs(n * self.timestep - period) > 1e-9 * period:
+            raise ParameterError(
+                f"the physics step {self.timestep} s does not divide the control period "
+                f"{period} s; choose a step of period / n (e.g. {period / max(n, 1)} s)"
+            )
+        return n
+
+
+@dataclass
+class MujocoModel:
+    """A compiled MuJoCo model and where the controller's joints and frames live in it."""
+
+    model: mujoco.MjModel
+    wheel_qpos: np.ndarray
+    """(2,) qpos addresses of the right, left wheel joints."""
+    arm_qpos: np.ndarray
+    """(n_arm,) qpos addresses of the arm joints, in ``robot.arm_joints`` order."""
+    joint_dofs: np.ndarray
+    """(2 + n_arm,) dof addresses: wheels (right, left) then arm joints."""
+    wheel_geoms: np.ndarray
+    """(2,) ids of the right, left wheel contact spheres."""
+    base_body: int
+    guided_body: int
+    """Body of the point the operator holds (the robot's guided frame)."""
+
+
+def _mesh_free(tree: ET.Element) -> ET.Element:
+    """Return ``tree`` without visuals or mesh collisions (only primitives reach MuJoCo)."""
+    tree = copy.deepcopy(tree)
+    for link in tree.iter("link"):
+        for element in list(link):
+            if element.tag == "visual":
+                link.remove(element)
+            elif element.tag == "collision":
+                geometry = element.find("geometry")
+                if geometry is None or not any(geometry.find(p) is not None for p in _PRIMITIVES):
+                    link.remove(element)
+    return tree
+
+
+def robot_urdf(robot: MobileManipulator) -> str:
+    """Return the URDF text of the whole robot the controller's model was built from.
+
+    A robot read by :func:`~locoman.model.robot.load_robot_urdf` is its own file; a
+    platform with a mounted arm is the generated platform plus the arm's URDF, joined
+    at ``arm_flange`` as :func:`~locoman.model.urdf_generation.mounted_tree` does.
+
+    :raises ModelError: the arm has no URDF file (e.g. one from example-robot-data).
+    """
+    from locoman.model.urdf_generation import mounted_tree, platform_tree
+
+    source = Path(robot.source)
+    if not (source.suffix == ".urdf" and source.is_file()):
+        raise ModelError(
+            f"the MuJoCo plant reads the robot from a URDF file, and the arm '{robot.arm_name}' "
+            f"comes from {robot.source}; load the arm from its URDF file instead"
+        )
+    try:
+        tree = ET.parse(source).getroot()
+    except ET.ParseError as exc:
+        raise ModelError(f"'{source}' is not well-formed XML ({exc})") from None
+    if robot.platform is not None:
+        tree = mounted_tree(platform_tree(robot.platform), tree, robot.arm_name)
+    return ET.tostring(_mesh_free(tree), encoding="unicode")
+
+
+def _configure(spec: mujoco.MjSpec, settings: ContactSettings) -> None:
+    spec.compiler.fusestatic = False  # keep the guided frame's link as a body
+    spec.compiler.discardvisual = False  # geoms that collide with nothing still carry mass
+    option = spec.option
+    option.timestep = settings.timestep
+    option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
+    option.impratio = settings.impratio
+    option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+    spec.worldbody.add_geom(
+        name="floor", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[0.0, 0.0, 1.0],
+        friction=[settings.friction, 0.0, 0.0], condim=3, contype=0, conaffinity=_FLOOR_BIT,
+    )  # fmt: skip
+    for geom in spec.geoms:
+        if geom.name != "floor":
+            geom.contype, geom.conaffinity = 0, 0
+    spec.body("base_link").add_freejoint(name="base_free")
+
+
+def _wheel_sphere(spec: mujoco.MjSpec, robot: MobileManipulator, joint: str, s: ContactSettings):
+    if wheel_cylinder(robot.model, robot.collision_model, joint) is None:
+        raise ModelError(
+            f"wheel joint '{joint}' in {robot.source} has no collision cylinder; the MuJoCo plant "
+            "needs one (its radius and centre) to put the wheel on the floor: add a <collision> "
+            "<cylinder> to the wheel's link"
+        )
+    body = spec.joint(joint).parent
+    cylinders = [g for g in body.geoms if g.type == mujoco.mjtGeom.mjGEOM_CYLINDER]
+    geom = cylinders[0]
+    geom.name = f"{joint}_contact"
+    geom.type = mujoco.mjtGeom.mjGEOM_SPHERE
+    geom.size = [geom.size[0], 0.0, 0.0]
+    geom.friction = [s.friction, 0.0, 0.0]
+    geom.condim, geom.priority, geom.contype = 3, 1, _FLOOR_BIT
+    geom.solref = [s.time_constant, s.damping_ratio]
+
+
+def _casters(spec: mujoco.MjSpec, wheels: set[str], s: ContactSettings) -> int:
+    """Make every sphere resting on the floor at rest (not a wheel) a frictionless caster."""
+    probe = spec.copy().compile()
+    data = mujoco.MjData(probe)
+    mujoco.mj_forward(probe, data)
+    count = 0
+    for geom in spec.geoms:
+        if geom.type != mujoco.mjtGeom.mjGEOM_SPHERE or geom.name in wheels:
+            continue
+        gid = mujoco.mj_name2id(probe, mujoco.mjtObj.mjOBJ_GEOM, geom.name)
+        if abs(data.geom_xpos[gid][2] - geom.size[0]) < 1e-3:
+            geom.condim, geom.priority, geom.contype = 1, 1, _FLOOR_BIT
+            geom.solref = [s.caster_time_constant, s.damping_ratio]
+            count += 1
+    return count
+
+
+def _name_geoms(spec: mujoco.MjSpec) -> None:
+    for k, geom in enumerate(spec.geoms):
+        if not geom.name:
+            geom.name = f"geom_{k}"
+
+
+def _actuate(spec: mujoco.MjSpec, joints: tuple[str, ...]) -> None:
+    for joint in joints:
+        spec.add_actuator(name=f"{joint}_motor", target=joint, trntype=mujoco.mjtTrn.mjTRN_JOINT)
+        for kind in (mujoco.mjtSensor.mjSENS_JOINTPOS, mujoco.mjtSensor.mjSENS_JOINTVEL):
+            spec.add_sensor(type=kind, objtype=mujoco.mjtObj.mjOBJ_JOINT, objname=joint)
+
+
+def _find(model: mujoco.MjModel, kind: mujoco.mjtObj, name: str, source: str) -> int:
+    index = mujoco.mj_name2id(model, kind, name)
+    if index < 0:
+        raise ModelError(f"the MuJoCo model of {source} has no {kind.name[6:].lower()} '{name}'")
+    return index
+
+
+def build_mujoco_model(robot: MobileManipulator, settings: ContactSettings) -> MujocoModel:
+    """Return the MuJoCo model of ``robot`` on a floor, with the contacts of ``settings``.
+
+    :raises ModelError: a wheel has no collision cylinder, the arm has no URDF file, or
+        MuJoCo's model does not have the controller's mass.
+    """
+    try:
+        spec = mujoco.MjSpec.from_string(robot_urdf(robot))
+    except ValueError as exc:
+        raise ModelError(f"MuJoCo cannot read the robot of {robot.source}: {exc}") from None
+    _configure(spec, settings)
+    _name_geoms(spec)
+    wheels = (robot.right_wheel, robot.left_wheel)
+    for joint in wheels:
+        _wheel_sphere(spec, robot, joint, settings)
+    if _casters(spec, {f"{w}_contact" for w in wheels}, settings) == 0:
+        raise ModelError(
+            f"the platform of {robot.source} has no caster (a collision sphere resting on the "
+            "ground beside the wheels): it would tip over on two wheels"
+        )
+    joints = wheels + tuple(robot.arm_joints)
+    _actuate(spec, joints)
+    model = spec.compile()
+    mass = float(sum(robot.model.inertias[j].mass for j in range(robot.model.njoints)))
+    if abs(float(model.body_mass.sum()) - mass) > 1e-9 * mass:
+        raise ModelError(
+            f"MuJoCo's model of {robot.source} weighs {model.body_mass.sum():.6g} kg, the "
+            f"controller's {mass:.6g} kg: the URDF and the loaded robot differ"
+        )
+    ids = [_find(model, mujoco.mjtObj.mjOBJ_JOINT, j, robot.source) for j in joints]
+    return MujocoModel(
+        model=model,
+        wheel_qpos=model.jnt_qposadr[ids[:2]].copy(),
+        arm_qpos=model.jnt_qposadr[ids[2:]].copy(),
+        joint_dofs=model.jnt_dofadr[ids].copy(),
+        wheel_geoms=np.array(
+            [_find(model, mujoco.mjtObj.mjOBJ_GEOM, f"{w}_contact", robot.source) for w in wheels]
+        ),
+        base_body=_find(model, mujoco.mjtObj.mjOBJ_BODY, "base_link", robot.source),
+        guided_body=_find(model, mujoco.mjtObj.mjOBJ_BODY, robot.guided_frame, robot.source),
+    )

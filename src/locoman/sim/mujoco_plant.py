@@ -1,0 +1,239 @@
+r"""A plant with contact physics: the robot in MuJoCo, wheels and casters on the floor.
+
+Nothing here assumes rolling: the wheels push on the floor through friction, so they
+can slip, and the platform's pose is whatever MuJoCo integrates.  The controller's
+Pinocchio model and this plant come from the same URDF (see
+:mod:`locoman.sim.mujoco_model`); ``tests/test_mujoco_plant.py`` checks that the two
+engines agree where they must.
+
+The operator either pulls the guided point through an :class:`OperatorSpring`
+(``operator="pull"``, a force at the point, applied every physics step) or does not
+touch the robot (``operator="path"``: the path is the controller's business, as it is
+for the QP controller that drives the arm itself).
+
+Dof maps: MuJoCo's free joint has velocities (world linear velocity of the
+``base_link`` origin, body-frame angular velocity); Pinocchio's planar joint has
+(base-frame linear velocity, yaw rate).  Wheels and arm joints map by name.
+"""
+
+from __future__ import annotations
+
+import math
+
+import mujoco
+import numpy as np
+
+from locoman.errors import InstabilityError, ParameterError
+from locoman.model.robot import MobileManipulator
+
+from .mujoco_model import ContactSettings, MujocoModel, build_mujoco_model
+from .operator_spring import OperatorSpring
+from .plant import OperatorAction, PlantState, SensorReading
+
+OPERATOR_MODES = ("path", "pull")
+_WARNINGS: list[str] = []
+"""MuJoCo's warning texts since the last check: they go into the error, not to stderr."""
+
+
+def _collect_warnings() -> None:
+    """Route MuJoCo's warnings into :data:`_WARNINGS` unless someone else handles them."""
+    if mujoco.get_mju_user_warning() is None:
+        mujoco.set_mju_user_warning(lambda text: _WARNINGS.append(str(text).strip()))
+
+
+def yaw_of_quaternion(quat: np.ndarray) -> float:
+    """Return the heading [rad] of a (w, x, y, z) unit quaternion, in (-pi, pi]."""
+    w, x, y, z = quat
+    return math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+
+
+class MujocoPlant:
+    """The robot simulated by MuJoCo (implements :class:`locoman.sim.plant.Plant`).
+
+    :param robot: the controller's robot; the plant reads the same URDF.
+    :param contact: physics step and contact parameters (friction mu, stiffness...).
+    :param period: the control period [s] that :meth:`step` is called with.
+    :param operator: ``"pull"`` (spring-damper to the hand) or ``"path"`` (no contact).
+    :param spring: the operator's hold, for ``"pull"``.
+    :param arm_damping: viscous damping of every arm joint [N m s/rad], integrated
+        implicitly by MuJoCo (a brake or a damped gearbox; 0: none).
+    :raises ParameterError: an unknown operator mode, or a physics step that does not
+        divide the period.
+    """
+
+    def __init__(
+        self,
+        robot: MobileManipulator,
+        contact: ContactSettings | None = None,
+        period: float = 0.01,
+        operator: str = "path",
+        spring: OperatorSpring | None = None,
+        arm_damping: float = 0.0,
+    ) -> None:
+        if operator not in OPERATOR_MODES:
+            raise ParameterError(
+                f"unknown operator mode {operator!r}; choose one of {', '.join(OPERATOR_MODES)}"
+            )
+        if not (math.isfinite(arm_damping) and arm_damping >= 0.0):
+            raise ParameterError(
+                f"arm damping must be finite and >= 0 [N m s/rad], got {arm_damping!r}"
+            )
+        self.contact = contact or ContactSettings()
+        self.period = float(period)
+        self.substeps = self.contact.substeps(self.period)
+        self.robot, self.operator = robot, operator
+        self.spring = spring or OperatorSpring()
+        _collect_warnings()
+        self.mj: MujocoModel = build_mujoco_model(robot, self.contact)
+        self.model = self.mj.model
+        self.model.dof_damping[self.mj.joint_dofs[2:]] = arm_damping
+        self.data = mujoco.MjData(self.model)
+        self._jacp = np.zeros((3, self.model.nv))
+        self._action: OperatorAction | None = None
+        self._force = np.zeros(3)
+        self._phi = 0.0
+        self._wheel_v = robot.constraints.wheel_v
+        self._wheel_bodies = self.model.geom_bodyid[self.mj.wheel_geoms]
+        self._wheel_axes = self.model.jnt_axis[self.model.dof_jntid[self.mj.joint_dofs[:2]]]
+        self._radius = self.model.geom_size[self.mj.wheel_geoms, 0]
+
+    @property
+    def time(self) -> float:
+        """Return the simulated time [s]."""
+        return float(self.data.time)
+
+    def reset(self, theta: np.ndarray) -> None:
+        """Put the robot at rest at ``theta`` (controller coordinates), wheels on the floor."""
+        m, d = self.model, self.data
+        mujoco.mj_resetData(m, d)
+        theta = np.asarray(theta, dtype=float)
+        x, y, phi = theta[:3]
+        d.qpos[:7] = (x, y, 0.0, math.cos(phi / 2), 0.0, 0.0, math.sin(phi / 2))
+        d.qpos[self.mj.wheel_qpos] = theta[self._wheel_v]
+        d.qpos[self.mj.arm_qpos] = theta[self.robot.arm_v]
+        self._phi = float(phi)
+        self._action, self._force = None, np.zeros(3)
+        mujoco.mj_forward(m, d)
+        self._warnings = self._warning_count()
+        _WARNINGS.clear()
+
+    def apply_operator(self, action: OperatorAction) -> None:
+        """Hold ``action`` until the next call (pulled through the spring in ``"pull"`` mode)."""
+        self._action = action
+
+    def step(self, torques: np.ndarray, dt: float) -> None:
+        """Advance by ``dt`` [s] with the wheel and arm ``torques`` [N m] held.
+
+        :raises ParameterError: ``dt`` is not the control period, or bad torques.
+        :raises InstabilityError: the state went non-finite or MuJoCo warned.
+        """
+        if abs(dt - self.period) > 1e-12 * self.period:
+            raise ParameterError(f"the MuJoCo plant steps by its period {self.period} s, got {dt}")
+        torques = np.asarray(torques, dtype=float)
+        if torques.shape != (self.model.nu,) or not np.all(np.isfinite(torques)):
+            raise ParameterError(
+                f"torques must be {self.model.nu} finite values (wheels, then arm joints), got "
+                f"{torques!r}"
+            )
+        m, d = self.model, self.data
+        start = d.time
+        d.ctrl[:] = torques
+        if self.operator == "pull" and self._action is not None:
+            for _ in range(self.substeps):
+                self._pull()
+                mujoco.mj_step(m, d)
+        else:
+            mujoco.mj_step(m, d, nstep=self.substeps)
+        self._check(start)
+
+    def _guided_point(self) -> tuple[np.ndarray, np.ndarray]:
+        """Return the guided point's world position and velocity."""
+        body = self.mj.guided_body
+        point = self.data.xpos[body].copy()
+        mujoco.mj_jac(self.model, self.data, self._jacp, None, point, body)
+        return point, self._jacp @ self.data.qvel
+
+    def _pull(self) -> None:
+        point, velocity = self._guided_point()
+        force = self.spring.force(self._action, self.data.time, point, velocity)
+        body = self.mj.guided_body
+        # xfrc_applied acts at the body's centre of mass: carry the moment of the offset.
+        moment = np.cross(point - self.data.xipos[body], force)
+        self.data.xfrc_applied[body] = np.concatenate([force, moment])
+        self._force = force
+
+    def _warning_count(self) -> int:
+        return int(sum(w.number for w in self.data.warning))
+
+    def _check(self, start: float) -> None:
+        d = self.data
+        warned = self._warning_count() > self._warnings
+        if warned or not (np.all(np.isfinite(d.qpos)) and np.all(np.isfinite(d.qvel))):
+            texts = "; ".join(_WARNINGS) or "MuJoCo warned"
+            why = texts if warned else "the state is not finite"
+            _WARNINGS.clear()
+            raise InstabilityError(
+                f"the MuJoCo simulation went unstable between t = {start:.3f} s and "
+                f"{start + self.period:.3f} s ({why}); take a smaller physics step, smaller "
+                "gains or smaller torques"
+            )
+
+    def _pose(self) -> np.ndarray:
+        d = self.data
+        yaw = yaw_of_quaternion(d.qpos[3:7])
+        self._phi += math.remainder(yaw - self._phi, 2.0 * math.pi)
+        return np.array([d.qpos[0], d.qpos[1], self._phi])
+
+    def read_sensors(self) -> SensorReading:
+        """Return the encoders (wheels, arm joints) and the ideal pose sensor."""
+        readings = self.data.sensordata.reshape(-1, 2)
+        return SensorReading(
+            time=self.time,
+            wheel_angles=readings[:2, 0].copy(),
+            wheel_rates=readings[:2, 1].copy(),
+            arm_positions=readings[2:, 0].copy(),
+            arm_rates=readings[2:, 1].copy(),
+            pose=self._pose(),
+        )
+
+    def wheel_slip(self) -> np.ndarray:
+        """Return the (2, 2) slip [m/s]: (longitudinal, lateral) speed of each wheel's
+        material point at its floor contact, right wheel first."""
+        m, d = self.model, self.data
+        slip = np.zeros((2, 2))
+        for k in range(2):
+            geom, body = self.mj.wheel_geoms[k], self._wheel_bodies[k]
+            point = d.geom_xpos[geom] - np.array([0.0, 0.0, self._radius[k]])
+            mujoco.mj_jac(m, d, self._jacp, None, point, body)
+            velocity = self._jacp @ d.qvel
+            axle = d.xmat[body].reshape(3, 3) @ self._wheel_axes[k]
+            lateral = np.array([axle[0], axle[1], 0.0]) / math.hypot(axle[0], axle[1])
+            forward = np.cross(lateral, (0.0, 0.0, 1.0))
+            slip[k] = (velocity @ forward, velocity @ lateral)
+        return slip
+
+    def true_state(self) -> PlantState:
+        """Return the true coordinates and rates, with slip and operator force in ``extras``."""
+        d, robot = self.data, self.robot
+        theta = np.zeros(robot.model.nv)
+        theta[:3] = self._pose()
+        theta[self._wheel_v] = d.qpos[self.mj.wheel_qpos]
+        theta[robot.arm_v] = d.qpos[self.mj.arm_qpos]
+        dofs = self.mj.joint_dofs
+        slip = self.wheel_slip()
+        tilt = math.acos(max(-1.0, min(1.0, d.xmat[self.mj.base_body, 8])))
+        extras = {
+            "slip_longitudinal_right_mps": float(slip[0, 0]),
+            "slip_longitudinal_left_mps": float(slip[1, 0]),
+            "slip_lateral_right_mps": float(slip[0, 1]),
+            "slip_lateral_left_mps": float(slip[1, 1]),
+            "operator_force_n": float(np.linalg.norm(self._force)),
+            "base_height_m": float(d.qpos[2]),
+            "base_tilt_rad": tilt,
+        }
+        return PlantState(
+            theta=theta,
+            nu=d.qvel[dofs].copy(),
+            acceleration=d.qacc[dofs].copy(),
+            extras=extras,
+        )

@@ -1,0 +1,250 @@
+"""The MuJoCo plant against Pinocchio: equal dynamics where they must agree, real contact."""
+
+from __future__ import annotations
+
+import math
+import xml.etree.ElementTree as ET
+
+import mujoco
+import numpy as np
+import pinocchio as pin
+import pytest
+from conftest import assert_close, cached_robot, random_coordinates
+
+from locoman.errors import InstabilityError, ModelError, ParameterError
+from locoman.model.reference import reference_point
+from locoman.model.robot import load_robot_urdf
+from locoman.model.urdf_generation import urdf_path
+from locoman.sim.mujoco_model import ContactSettings
+from locoman.sim.mujoco_plant import MujocoPlant
+from locoman.sim.operator_spring import OperatorSpring
+from locoman.sim.plant import OperatorAction, Plant
+from locoman.sim.whole_body_plant import locked_arm_dynamics
+
+PERIOD = 0.01
+
+
+def velocity_map(plant: MujocoPlant, phi: float) -> np.ndarray:
+    """Return T with MuJoCo qvel = T v for a Pinocchio velocity v (platform on the floor).
+
+    The free joint has (world linear velocity, body angular velocity); the planar joint has
+    (base-frame linear velocity, yaw rate); wheels and arm joints map one to one.
+    """
+    robot = plant.robot
+    t = np.zeros((plant.model.nv, robot.model.nv))
+    c, s = math.cos(phi), math.sin(phi)
+    t[0:2, 0:2] = ((c, -s), (s, c))
+    t[5, 2] = 1.0
+    pinocchio_dofs = np.concatenate([robot.constraints.wheel_v, robot.arm_v])
+    t[plant.mj.joint_dofs, pinocchio_dofs] = 1.0
+    return t
+
+
+@pytest.fixture(scope="module", params=("puma", "planar2"))
+def plant(request) -> MujocoPlant:
+    return MujocoPlant(cached_robot(request.param), period=PERIOD)
+
+
+def test_is_a_plant(plant):
+    assert isinstance(plant, Plant)
+
+
+def test_mass_matrix_and_bias_forces_equal_pinocchio(plant, rng):
+    """M_pin = T^T M_mj T and h_pin = T^T (h_mj + M_mj dT/dt v), to 1e-9, at random states."""
+    robot, m, d = plant.robot, plant.model, plant.data
+    for _ in range(3):
+        theta = random_coordinates(robot, rng)
+        v = rng.uniform(-1.0, 1.0, robot.model.nv)
+        plant.reset(theta)
+        t = velocity_map(plant, theta[2])
+        d.qvel[:] = t @ v
+        mujoco.mj_forward(m, d)
+        mass = np.zeros((m.nv, m.nv))
+        mujoco.mj_fullM(m, d, mass)
+        q = robot.coordinates.to_configuration(theta)
+        expected = pin.crba(robot.model, robot.data, q)
+        expected = np.triu(expected) + np.triu(expected, 1).T
+        assert_close(t.T @ mass @ t, expected, 1e-9, "mass matrix")
+        c, s = math.cos(theta[2]), math.sin(theta[2])
+        t_dot_v = np.zeros(m.nv)
+        t_dot_v[:2] = v[2] * np.array(((-s, -c), (c, -s))) @ v[:2]
+        bias = t.T @ (d.qfrc_bias + mass @ t_dot_v)
+        expected_bias = pin.nonLinearEffects(robot.model, robot.data, q, v)
+        assert_close(bias, expected_bias, 1e-9, "bias forces")
+
+
+def test_sensors_read_mujoco_joints_and_unwrap_heading(plant, rng):
+    robot = plant.robot
+    theta = random_coordinates(robot, rng)
+    theta[2] = 7.0  # more than a turn: the heading must come back unwrapped
+    plant.reset(theta)
+    reading, state = plant.read_sensors(), plant.true_state()
+    wheels = robot.constraints.wheel_v
+    assert_close(reading.wheel_angles, theta[wheels], 1e-12, "encoders")
+    assert_close(reading.arm_positions, theta[robot.arm_v], 1e-12, "arm joints")
+    assert_close(reading.pose, theta[:3], 1e-12, "pose")
+    assert_close(state.theta, theta, 1e-12, "true coordinates")
+
+
+def _wheel_torques(t: float) -> np.ndarray:
+    """2 s profile: drive and turn for 1 s (up to 0.36 m/s), then brake while turning back."""
+    turn = 2.0 * math.sin(math.pi * t)
+    sign = 1.0 if t < 1.0 else -1.0
+    return sign * np.array([3.0 + turn, 3.0 - turn])
+
+
+def _open_loop(plant: MujocoPlant, torques=_wheel_torques, duration: float = 2.0):
+    """Run MuJoCo and the ideal rolling plant (arm locked) with the same wheel torques."""
+    robot = plant.robot
+    arm = reference_point(robot).arm_configuration
+    theta = np.zeros(robot.model.nv)
+    theta[robot.arm_v] = arm
+    plant.reset(theta)
+    q = robot.coordinates.to_configuration(theta)
+    gravity = pin.computeGeneralizedGravity(robot.model, robot.data, q)[robot.arm_v]
+    ideal = locked_arm_dynamics(robot, arm)
+    theta_p, nu = np.zeros(5), np.zeros(2)
+    slip = []
+    for k in range(int(round(duration / PERIOD))):
+        tau = torques(k * PERIOD)
+        plant.step(np.concatenate([tau, gravity]), PERIOD)
+        theta_p, nu = ideal.integrate(theta_p, nu, tau, PERIOD / 10, 10)
+        slip.append(plant.wheel_slip())
+    return plant.true_state(), theta_p, np.array(slip), ideal
+
+
+@pytest.mark.parametrize("arm", ["puma", "planar2"])
+def test_open_loop_torques_move_the_platform_as_ideal_rolling_predicts(arm):
+    """With mu = 1 and stiff wheel contact the pose differs from ideal rolling by no more
+    than the contact explains, with a margin of 2 (see docs/physics.md):
+
+    position: integral of (lateral + mean longitudinal) slip, plus distance x heading
+    budget, plus distance x sink / r (the rolling radius shrinks by the static sink);
+    heading: integral of |s_r| + |s_l| over the track 2b, plus |phi| x sink / r.
+    """
+    plant = MujocoPlant(cached_robot(arm), period=PERIOD, arm_damping=1000.0)
+    state, ideal_pose, slip, ideal = _open_loop(plant)
+    longitudinal, lateral = np.abs(slip[..., 0]), np.abs(slip[..., 1]).max(axis=1)
+    track = 2.0 * ideal.constraints.half_track
+    centres = plant.data.geom_xpos[plant.mj.wheel_geoms, 2]
+    sink = float(np.max(plant.robot.wheel_radius - centres)) / plant.robot.wheel_radius
+    distance = float(np.linalg.norm(ideal_pose[:2]))
+    heading_budget = PERIOD * longitudinal.sum() / track + abs(ideal_pose[2]) * sink
+    position_budget = (
+        PERIOD * (lateral.sum() + 0.5 * longitudinal.sum())
+        + distance * heading_budget
+        + distance * sink
+    )
+    assert distance > 0.5 and abs(ideal_pose[2]) > 0.5  # the manoeuvre drives and turns
+    print(
+        f"{arm}: error {np.linalg.norm(state.theta[:2] - ideal_pose[:2]):.2e} m, heading "
+        f"{abs(state.theta[2] - ideal_pose[2]):.2e} rad; budgets {position_budget:.2e} m, "
+        f"{heading_budget:.2e} rad, distance {distance:.3f} m, sink/r {sink:.1e}"
+    )
+    assert position_budget < 0.005 * distance  # the contact itself is close to rolling
+    assert np.linalg.norm(state.theta[:2] - ideal_pose[:2]) <= 2.0 * position_budget
+    assert abs(state.theta[2] - ideal_pose[2]) <= 2.0 * heading_budget
+
+
+def test_slip_at_high_friction_stays_small_and_grows_at_low_friction():
+    """mu = 1: slip below 2 mm/s after the start (measured 0.7 mm/s); mu = 0.05: the
+    traction asked (up to 5 N m / r = 66 N per wheel) exceeds mu N (about 16 N): the
+    wheels spin, slip is metres per second."""
+    robot = cached_robot("planar2")
+    results = {}
+    for mu in (1.0, 0.05):
+        plant = MujocoPlant(robot, ContactSettings(friction=mu), period=PERIOD, arm_damping=1000.0)
+        _, _, slip, _ = _open_loop(plant)
+        results[mu] = np.abs(slip[10:]).max()
+    assert results[1.0] < 0.002
+    assert results[0.05] > 0.1
+
+
+def test_operator_spring_is_the_generalized_force_j_transpose_f(rng):
+    """The pull mode's force at the guided point equals Pinocchio's J^T F in its coordinates."""
+    robot = cached_robot("puma")
+    spring = OperatorSpring(stiffness=400.0, damping=0.0)
+    plant = MujocoPlant(robot, period=PERIOD, operator="pull", spring=spring)
+    theta = random_coordinates(robot, rng)
+    plant.reset(theta)
+    q = robot.coordinates.to_configuration(theta)
+    point = robot.frame_placement(q, robot.guided_frame_id).translation
+    offset = np.array([0.05, -0.02, 0.03])
+    zero = np.zeros(3)
+    plant.apply_operator(OperatorAction(0.0, point + offset, zero, zero))
+    plant._pull()
+    generalized = np.zeros(plant.model.nv)
+    m, d = plant.model, plant.data
+    for body in range(m.nbody):
+        wrench = d.xfrc_applied[body]
+        mujoco.mj_applyFT(m, d, wrench[:3], wrench[3:], d.xipos[body], body, generalized)
+    jacobian = pin.computeFrameJacobian(
+        robot.model, robot.data, q, robot.guided_frame_id, pin.LOCAL_WORLD_ALIGNED
+    )[:3]
+    expected = jacobian.T @ (spring.stiffness * offset)
+    assert_close(velocity_map(plant, theta[2]).T @ generalized, expected, 1e-9, "J^T F")
+
+
+def test_pulling_a_resting_arm_moves_it_towards_the_hand():
+    """Gravity compensation only, hand 5 cm ahead: the guided point follows the hand."""
+    robot = cached_robot("planar2")
+    plant = MujocoPlant(robot, period=PERIOD, operator="pull", arm_damping=2.0)
+    theta = np.zeros(robot.model.nv)
+    theta[robot.arm_v] = reference_point(robot).arm_configuration
+    plant.reset(theta)
+    point = plant.data.xpos[plant.mj.guided_body].copy()
+    hand = point + np.array([0.05, 0.0, 0.0])
+    zero = np.zeros(3)
+    plant.apply_operator(OperatorAction(0.0, hand, zero, zero))
+    for _ in range(100):
+        plant.step(np.zeros(2 + robot.n_arm), PERIOD)
+    moved = plant.data.xpos[plant.mj.guided_body] - point
+    assert moved[0] > 0.02  # planar arm: gravity acts along its joint axes, no torque needed
+    assert plant.true_state().extras["operator_force_n"] < 0.05 * 500.0
+
+
+def _robot_without_right_wheel_cylinder(tmp_path):
+    tree = ET.parse(urdf_path("labmate_planar2.urdf"))
+    for link in tree.getroot().iter("link"):
+        if link.get("name") == "right_wheel":
+            link.remove(link.find("collision"))
+    path = tmp_path / "no_wheel_cylinder.urdf"
+    tree.write(path)
+    return load_robot_urdf(path, ("right_wheel_joint", "left_wheel_joint"), wheel_radius=0.0762)
+
+
+def test_wheel_without_collision_cylinder_is_refused(tmp_path):
+    robot = _robot_without_right_wheel_cylinder(tmp_path)
+    with pytest.raises(ModelError, match="'right_wheel_joint'.*no collision cylinder"):
+        MujocoPlant(robot)
+
+
+@pytest.mark.parametrize("mu", [0.0, -0.5, math.nan, math.inf])
+def test_bad_friction_is_refused(mu):
+    with pytest.raises(ParameterError, match="friction"):
+        ContactSettings(friction=mu)
+
+
+@pytest.mark.parametrize("stiffness", [0.0, -100.0, math.nan])
+def test_bad_operator_stiffness_is_refused(stiffness):
+    with pytest.raises(ParameterError, match="stiffness"):
+        OperatorSpring(stiffness=stiffness)
+
+
+def test_physics_step_that_does_not_divide_the_period_is_refused():
+    contact = ContactSettings(timestep=0.0007, time_constant=0.005)
+    with pytest.raises(ParameterError, match="0.0007 s does not divide the control period 0.01"):
+        MujocoPlant(cached_robot("planar2"), contact, period=0.01)
+
+
+def test_unknown_operator_mode_is_refused():
+    with pytest.raises(ParameterError, match="'drag'.*path, pull"):
+        MujocoPlant(cached_robot("planar2"), operator="drag")
+
+
+def test_unstable_run_stops_and_says_when():
+    plant = MujocoPlant(cached_robot("planar2"), period=PERIOD)
+    plant.reset(np.zeros(plant.robot.model.nv))
+    plant.step(np.zeros(4), PERIOD)
+    with pytest.raises(InstabilityError, match=r"unstable between t = 0\.010 s and 0\.020 s"):
+        plant.step(np.array([1e9, -1e9, 1e9, 1e9]), PERIOD)
