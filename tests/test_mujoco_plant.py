@@ -161,28 +161,51 @@ def test_slip_at_high_friction_stays_small_and_grows_at_low_friction():
 
 
 def test_operator_spring_is_the_generalized_force_j_transpose_f(rng):
-    """The pull mode's force at the guided point equals Pinocchio's J^T F in its coordinates."""
+    """The pull mode's force at the guided point, K (hand + D/K hand_velocity - p) for an arm
+    at rest, equals Pinocchio's J^T F in its coordinates."""
     robot = cached_robot("puma")
-    spring = OperatorSpring(stiffness=400.0, damping=0.0)
+    spring = OperatorSpring(stiffness=400.0, damping=30.0)
     plant = MujocoPlant(robot, period=PERIOD, operator="pull", spring=spring)
     theta = random_coordinates(robot, rng)
     plant.reset(theta)
+    assert_close(plant.operator_force(), np.zeros(3), 1e-9, "force at rest, hand on the point")
     q = robot.coordinates.to_configuration(theta)
     point = robot.frame_placement(q, robot.guided_frame_id).translation
-    offset = np.array([0.05, -0.02, 0.03])
-    zero = np.zeros(3)
-    plant.apply_operator(OperatorAction(0.0, point + offset, zero, zero))
-    plant._pull()
-    generalized = np.zeros(plant.model.nv)
-    m, d = plant.model, plant.data
-    for body in range(m.nbody):
-        wrench = d.xfrc_applied[body]
-        mujoco.mj_applyFT(m, d, wrench[:3], wrench[3:], d.xipos[body], body, generalized)
+    offset, hand_velocity = np.array([0.05, -0.02, 0.03]), np.array([0.1, 0.2, -0.1])
+    plant.apply_operator(OperatorAction(0.0, point + offset, hand_velocity, np.zeros(3)))
+    mujoco.mj_forward(plant.model, plant.data)
+    force = spring.stiffness * offset + spring.damping * hand_velocity
+    assert_close(plant.operator_force(), force, 1e-9, "spring-damper force")
     jacobian = pin.computeFrameJacobian(
         robot.model, robot.data, q, robot.guided_frame_id, pin.LOCAL_WORLD_ALIGNED
     )[:3]
-    expected = jacobian.T @ (spring.stiffness * offset)
-    assert_close(velocity_map(plant, theta[2]).T @ generalized, expected, 1e-9, "J^T F")
+    generalized = velocity_map(plant, theta[2]).T @ plant.data.qfrc_actuator
+    assert_close(generalized, jacobian.T @ force, 1e-9, "J^T F")
+
+
+def test_operator_hand_moves_within_the_period():
+    """Over one period the hand moves by its mid-period velocity times T: a resting point
+    then feels K (hand(T) - p(T)) + D (hand velocity - dp/dt) at the period's end."""
+    robot = cached_robot("planar2")
+    spring = OperatorSpring(stiffness=500.0, damping=20.0)
+    plant = MujocoPlant(robot, period=PERIOD, operator="pull", spring=spring, platform_held=True)
+    theta = np.zeros(robot.model.nv)
+    theta[robot.arm_v] = reference_point(robot).arm_configuration
+    plant.reset(theta)
+    point = plant.data.site_xpos[plant.mj.grip_site].copy()
+    velocity, acceleration = np.array([0.2, -0.1, 0.0]), np.array([1.0, 0.0, 0.0])
+    plant.apply_operator(OperatorAction(0.0, point, velocity, acceleration))
+    plant.step(np.zeros(2 + robot.n_arm), PERIOD)
+    hand = point + velocity * PERIOD + 0.5 * acceleration * PERIOD**2
+    hand_velocity = velocity + 0.5 * PERIOD * acceleration  # held over the period
+    d = plant.data
+    mujoco.mj_jac(
+        plant.model, d, plant._jacp, None, d.site_xpos[plant.mj.grip_site], plant.mj.guided_body
+    )
+    expected = spring.stiffness * (hand - d.site_xpos[plant.mj.grip_site]) + spring.damping * (
+        hand_velocity - plant._jacp @ d.qvel
+    )
+    assert_close(plant.operator_force(), expected, 1e-9, "force after one period")
 
 
 def test_pulling_a_resting_arm_moves_it_towards_the_hand():

@@ -98,8 +98,12 @@ class MujocoModel:
     wheel_geoms: np.ndarray
     """(2,) ids of the right, left wheel contact spheres."""
     base_body: int
+    held: bool
+    """The platform is fixed to the world (no free joint)."""
     guided_body: int
     """Body of the point the operator holds (the robot's guided frame)."""
+    grip_site: int
+    """Site at the guided point, where the operator's force acts."""
 
 
 def _mesh_free(tree: ET.Element) -> ET.Element:
@@ -142,7 +146,7 @@ def robot_urdf(robot: MobileManipulator) -> str:
     return ET.tostring(_mesh_free(tree), encoding="unicode")
 
 
-def _configure(spec: mujoco.MjSpec, settings: ContactSettings) -> None:
+def _configure(spec: mujoco.MjSpec, settings: ContactSettings, held: bool) -> None:
     spec.compiler.fusestatic = False  # keep the guided frame's link as a body
     spec.compiler.discardvisual = False  # geoms that collide with nothing still carry mass
     option = spec.option
@@ -152,12 +156,14 @@ def _configure(spec: mujoco.MjSpec, settings: ContactSettings) -> None:
     option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
     spec.worldbody.add_geom(
         name="floor", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[0.0, 0.0, 1.0],
-        friction=[settings.friction, 0.0, 0.0], condim=3, contype=0, conaffinity=_FLOOR_BIT,
+        friction=[settings.friction, 0.0, 0.0], condim=3, contype=0,
+        conaffinity=0 if held else _FLOOR_BIT,
     )  # fmt: skip
     for geom in spec.geoms:
         if geom.name != "floor":
             geom.contype, geom.conaffinity = 0, 0
-    spec.body("base_link").add_freejoint(name="base_free")
+    if not held:
+        spec.body("base_link").add_freejoint(name="base_free")
 
 
 def _wheel_sphere(spec: mujoco.MjSpec, robot: MobileManipulator, joint: str, s: ContactSettings):
@@ -208,6 +214,33 @@ def _actuate(spec: mujoco.MjSpec, joints: tuple[str, ...]) -> None:
             spec.add_sensor(type=kind, objtype=mujoco.mjtObj.mjOBJ_JOINT, objname=joint)
 
 
+def _operator_actuators(spec: mujoco.MjSpec, guided: str) -> None:
+    """Add the operator's spring-damper as three Cartesian actuators at the guided point.
+
+    A site actuator with a reference site in the world has as its length the site's
+    world coordinate along its gear axis and applies its force there, at the point.  Its
+    activation integrates its control (the hand's velocity) so the hand moves within a
+    control period; with an affine bias, force = K act - K length - D velocity.  The
+    plant sets K and D (:class:`~locoman.sim.operator_spring.OperatorSpring`).
+    """
+    try:
+        body = spec.body(guided)
+    except (KeyError, ValueError):
+        body = None
+    if body is None:
+        raise ModelError(f"the guided frame '{guided}' is not a link, so MuJoCo has no body for it")
+    body.add_site(name="operator_grip")
+    spec.worldbody.add_site(name="operator_reference")
+    for k, axis in enumerate("xyz"):
+        gear = [0.0] * 6
+        gear[k] = 1.0
+        spec.add_actuator(
+            name=f"operator_{axis}", target="operator_grip", refsite="operator_reference",
+            trntype=mujoco.mjtTrn.mjTRN_SITE, gear=gear, dyntype=mujoco.mjtDyn.mjDYN_INTEGRATOR,
+            gaintype=mujoco.mjtGain.mjGAIN_FIXED, biastype=mujoco.mjtBias.mjBIAS_AFFINE,
+        )  # fmt: skip
+
+
 def _find(model: mujoco.MjModel, kind: mujoco.mjtObj, name: str, source: str) -> int:
     index = mujoco.mj_name2id(model, kind, name)
     if index < 0:
@@ -215,8 +248,13 @@ def _find(model: mujoco.MjModel, kind: mujoco.mjtObj, name: str, source: str) ->
     return index
 
 
-def build_mujoco_model(robot: MobileManipulator, settings: ContactSettings) -> MujocoModel:
+def build_mujoco_model(
+    robot: MobileManipulator, settings: ContactSettings, held: bool = False
+) -> MujocoModel:
     """Return the MuJoCo model of ``robot`` on a floor, with the contacts of ``settings``.
+
+    With ``held`` the platform is fixed where it is put (no free joint, no contacts): a
+    fixed-base arm, for the comparison in which the platform does not help.
 
     :raises ModelError: a wheel has no collision cylinder, the arm has no URDF file, or
         MuJoCo's model does not have the controller's mass.
@@ -225,7 +263,7 @@ def build_mujoco_model(robot: MobileManipulator, settings: ContactSettings) -> M
         spec = mujoco.MjSpec.from_string(robot_urdf(robot))
     except ValueError as exc:
         raise ModelError(f"MuJoCo cannot read the robot of {robot.source}: {exc}") from None
-    _configure(spec, settings)
+    _configure(spec, settings, held)
     _name_geoms(spec)
     wheels = (robot.right_wheel, robot.left_wheel)
     for joint in wheels:
@@ -237,6 +275,7 @@ def build_mujoco_model(robot: MobileManipulator, settings: ContactSettings) -> M
         )
     joints = wheels + tuple(robot.arm_joints)
     _actuate(spec, joints)
+    _operator_actuators(spec, robot.guided_frame)
     model = spec.compile()
     mass = float(sum(robot.model.inertias[j].mass for j in range(robot.model.njoints)))
     if abs(float(model.body_mass.sum()) - mass) > 1e-9 * mass:
@@ -254,5 +293,7 @@ def build_mujoco_model(robot: MobileManipulator, settings: ContactSettings) -> M
             [_find(model, mujoco.mjtObj.mjOBJ_GEOM, f"{w}_contact", robot.source) for w in wheels]
         ),
         base_body=_find(model, mujoco.mjtObj.mjOBJ_BODY, "base_link", robot.source),
+        held=held,
         guided_body=_find(model, mujoco.mjtObj.mjOBJ_BODY, robot.guided_frame, robot.source),
+        grip_site=_find(model, mujoco.mjtObj.mjOBJ_SITE, "operator_grip", robot.source),
     )

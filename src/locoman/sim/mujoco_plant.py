@@ -7,9 +7,10 @@ Pinocchio model and this plant come from the same URDF (see
 engines agree where they must.
 
 The operator either pulls the guided point through an :class:`OperatorSpring`
-(``operator="pull"``, a force at the point, applied every physics step) or does not
-touch the robot (``operator="path"``: the path is the controller's business, as it is
-for the QP controller that drives the arm itself).
+(``operator="pull"``: a force at the point, computed by MuJoCo every physics step from
+the hand, which moves on with its velocity within a control period) or does not touch
+the robot (``operator="path"``: the path is the controller's business, as it is for the
+QP controller that drives the arm itself).
 
 Dof maps: MuJoCo's free joint has velocities (world linear velocity of the
 ``base_link`` origin, body-frame angular velocity); Pinocchio's planar joint has
@@ -57,6 +58,7 @@ class MujocoPlant:
     :param spring: the operator's hold, for ``"pull"``.
     :param arm_damping: viscous damping of every arm joint [N m s/rad], integrated
         implicitly by MuJoCo (a brake or a damped gearbox; 0: none).
+    :param platform_held: fix the platform where :meth:`reset` puts it (a fixed-base arm).
     :raises ParameterError: an unknown operator mode, or a physics step that does not
         divide the period.
     """
@@ -69,6 +71,7 @@ class MujocoPlant:
         operator: str = "path",
         spring: OperatorSpring | None = None,
         arm_damping: float = 0.0,
+        platform_held: bool = False,
     ) -> None:
         if operator not in OPERATOR_MODES:
             raise ParameterError(
@@ -84,18 +87,26 @@ class MujocoPlant:
         self.robot, self.operator = robot, operator
         self.spring = spring or OperatorSpring()
         _collect_warnings()
-        self.mj: MujocoModel = build_mujoco_model(robot, self.contact)
+        self.mj: MujocoModel = build_mujoco_model(robot, self.contact, platform_held)
         self.model = self.mj.model
         self.model.dof_damping[self.mj.joint_dofs[2:]] = arm_damping
         self.data = mujoco.MjData(self.model)
         self._jacp = np.zeros((3, self.model.nv))
-        self._action: OperatorAction | None = None
-        self._force = np.zeros(3)
+        self._n = 2 + robot.n_arm
+        self._set_spring(self.spring if operator == "pull" else OperatorSpring(1.0, 0.0), operator)
         self._phi = 0.0
         self._wheel_v = robot.constraints.wheel_v
         self._wheel_bodies = self.model.geom_bodyid[self.mj.wheel_geoms]
         self._wheel_axes = self.model.jnt_axis[self.model.dof_jntid[self.mj.joint_dofs[:2]]]
         self._radius = self.model.geom_size[self.mj.wheel_geoms, 0]
+
+    def _set_spring(self, spring: OperatorSpring, operator: str) -> None:
+        """Give the operator actuators (after the motors) their stiffness and damping."""
+        on = 1.0 if operator == "pull" else 0.0
+        k, d = spring.stiffness * on, spring.damping * on
+        hand = slice(self._n, self._n + 3)
+        self.model.actuator_gainprm[hand, 0] = k
+        self.model.actuator_biasprm[hand, :3] = (0.0, -k, -d)
 
     @property
     def time(self) -> float:
@@ -108,18 +119,32 @@ class MujocoPlant:
         mujoco.mj_resetData(m, d)
         theta = np.asarray(theta, dtype=float)
         x, y, phi = theta[:3]
-        d.qpos[:7] = (x, y, 0.0, math.cos(phi / 2), 0.0, 0.0, math.sin(phi / 2))
+        pose = (x, y, 0.0, math.cos(phi / 2), 0.0, 0.0, math.sin(phi / 2))
+        if self.mj.held:
+            m.body_pos[self.mj.base_body], m.body_quat[self.mj.base_body] = pose[:3], pose[3:]
+        else:
+            d.qpos[:7] = pose
         d.qpos[self.mj.wheel_qpos] = theta[self._wheel_v]
         d.qpos[self.mj.arm_qpos] = theta[self.robot.arm_v]
         self._phi = float(phi)
-        self._action, self._force = None, np.zeros(3)
+        mujoco.mj_kinematics(m, d)
+        d.act[:] = d.site_xpos[self.mj.grip_site]  # the hand holds the point: no force yet
         mujoco.mj_forward(m, d)
         self._warnings = self._warning_count()
         _WARNINGS.clear()
 
     def apply_operator(self, action: OperatorAction) -> None:
-        """Hold ``action`` until the next call (pulled through the spring in ``"pull"`` mode)."""
-        self._action = action
+        """Move the operator's hand to ``action`` and on at its mid-period velocity.
+
+        The spring's rest point is ``hand + (D/K) hand_velocity``, so that the force is
+        K (hand - p) + D (hand_velocity - dp/dt) with the damping on the relative velocity.
+        """
+        if self.operator != "pull":
+            return
+        velocity = action.hand_velocity + (0.5 * self.period) * action.hand_acceleration
+        lead = self.spring.damping / self.spring.stiffness
+        self.data.act[:] = action.hand + lead * velocity
+        self.data.ctrl[self._n :] = velocity
 
     def step(self, torques: np.ndarray, dt: float) -> None:
         """Advance by ``dt`` [s] with the wheel and arm ``torques`` [N m] held.
@@ -130,40 +155,22 @@ class MujocoPlant:
         if abs(dt - self.period) > 1e-12 * self.period:
             raise ParameterError(f"the MuJoCo plant steps by its period {self.period} s, got {dt}")
         torques = np.asarray(torques, dtype=float)
-        if torques.shape != (self.model.nu,) or not np.all(np.isfinite(torques)):
+        if torques.shape != (self._n,) or not np.all(np.isfinite(torques)):
             raise ParameterError(
-                f"torques must be {self.model.nu} finite values (wheels, then arm joints), got "
+                f"torques must be {self._n} finite values (wheels, then arm joints), got "
                 f"{torques!r}"
             )
         m, d = self.model, self.data
         start = d.time
-        d.ctrl[:] = torques
-        if self.operator == "pull" and self._action is not None:
-            for _ in range(self.substeps):
-                self._pull()
-                mujoco.mj_step(m, d)
-        else:
-            mujoco.mj_step(m, d, nstep=self.substeps)
+        d.ctrl[: self._n] = torques
+        mujoco.mj_step(m, d, nstep=self.substeps)
         self._check(start)
-
-    def _guided_point(self) -> tuple[np.ndarray, np.ndarray]:
-        """Return the guided point's world position and velocity."""
-        body = self.mj.guided_body
-        point = self.data.xpos[body].copy()
-        mujoco.mj_jac(self.model, self.data, self._jacp, None, point, body)
-        return point, self._jacp @ self.data.qvel
-
-    def _pull(self) -> None:
-        point, velocity = self._guided_point()
-        force = self.spring.force(self._action, self.data.time, point, velocity)
-        body = self.mj.guided_body
-        # xfrc_applied acts at the body's centre of mass: carry the moment of the offset.
-        moment = np.cross(point - self.data.xipos[body], force)
-        self.data.xfrc_applied[body] = np.concatenate([force, moment])
-        self._force = force
+        # mj_step leaves positions, sensors and accelerations one physics step behind the
+        # state it integrated to: bring them up to date for the readings.
+        mujoco.mj_forward(m, d)
 
     def _warning_count(self) -> int:
-        return int(sum(w.number for w in self.data.warning))
+        return int(self.data.warning.number.sum())
 
     def _check(self, start: float) -> None:
         d = self.data
@@ -179,10 +186,10 @@ class MujocoPlant:
             )
 
     def _pose(self) -> np.ndarray:
-        d = self.data
-        yaw = yaw_of_quaternion(d.qpos[3:7])
+        d, base = self.data, self.mj.base_body
+        yaw = yaw_of_quaternion(d.xquat[base])
         self._phi += math.remainder(yaw - self._phi, 2.0 * math.pi)
-        return np.array([d.qpos[0], d.qpos[1], self._phi])
+        return np.array([d.xpos[base, 0], d.xpos[base, 1], self._phi])
 
     def read_sensors(self) -> SensorReading:
         """Return the encoders (wheels, arm joints) and the ideal pose sensor."""
@@ -208,9 +215,13 @@ class MujocoPlant:
             velocity = self._jacp @ d.qvel
             axle = d.xmat[body].reshape(3, 3) @ self._wheel_axes[k]
             lateral = np.array([axle[0], axle[1], 0.0]) / math.hypot(axle[0], axle[1])
-            forward = np.cross(lateral, (0.0, 0.0, 1.0))
+            forward = np.array([lateral[1], -lateral[0], 0.0])  # lateral x e_z
             slip[k] = (velocity @ forward, velocity @ lateral)
         return slip
+
+    def operator_force(self) -> np.ndarray:
+        """Return the (3,) force [N] the operator's hand applies at the guided point now."""
+        return self.data.actuator_force[self._n : self._n + 3].copy()
 
     def true_state(self) -> PlantState:
         """Return the true coordinates and rates, with slip and operator force in ``extras``."""
@@ -227,8 +238,8 @@ class MujocoPlant:
             "slip_longitudinal_left_mps": float(slip[1, 0]),
             "slip_lateral_right_mps": float(slip[0, 1]),
             "slip_lateral_left_mps": float(slip[1, 1]),
-            "operator_force_n": float(np.linalg.norm(self._force)),
-            "base_height_m": float(d.qpos[2]),
+            "operator_force_n": float(np.linalg.norm(self.operator_force())),
+            "base_height_m": float(d.xpos[self.mj.base_body, 2]),
             "base_tilt_rad": tilt,
         }
         return PlantState(
