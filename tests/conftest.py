@@ -59,3 +59,63 @@ def fd_gradient(f, model, q: np.ndarray, indices, h: float = 1e-6) -> np.ndarray
         e[iv] = h
         out.append((f(pin.integrate(model, q, e)) - f(pin.integrate(model, q, -e))) / (2 * h))
     return np.array(out)
+
+
+def start_of(robot: MobileManipulator, reference, tip: str = "guided") -> np.ndarray:
+    """Return the path's start: the guided point (or ``tip="ee"``: the end effector)."""
+    from locoman.sim.scenario import start_of_path
+
+    return start_of_path(robot, reference, tip)
+
+
+def paper_scenario(
+    *,
+    period: float = 0.01,
+    delay: int = 5,
+    smoothing_enabled: bool = True,
+    gains=None,
+    faults=None,
+    platform_faults=None,
+    duration: float | None = None,
+    odometry: str = "ideal",
+    mass_scale: float = 1.0,
+):
+    """Return a paper-law scenario (reduced plant) with the given settings."""
+    from locoman.control.platform_law import Gains
+    from locoman.control.settings import ControllerSettings, EstimatorSettings
+    from locoman.sim.scenario import (
+        FaultSettings,
+        LoopSettings,
+        PlantSettings,
+        PlatformFaults,
+        Scenario,
+    )
+
+    from locoman.control.measurement import MeasurementFaults
+
+    return Scenario(
+        duration=duration,
+        loop=LoopSettings(period=period),
+        estimator=EstimatorSettings(
+            delay=delay, smoothing_enabled=smoothing_enabled, odometry=odometry
+        ),
+        controller=ControllerSettings(gains=gains or Gains()),
+        plant=PlantSettings(mass_scale=mass_scale),
+        faults=FaultSettings(
+            link=faults or MeasurementFaults(), platform=platform_faults or PlatformFaults()
+        ),
+    )
+
+
+def qp_scenario(qp=None, *, duration: float | None = None, **estimator):
+    """Return a whole-body QP scenario (full plant) with QP settings ``qp``."""
+    from locoman.control.qp import QpSettings
+    from locoman.control.settings import ControllerSettings, EstimatorSettings
+    from locoman.sim.scenario import PlantSettings, Scenario
+
+    return Scenario(
+        duration=duration,
+        estimator=EstimatorSettings(**estimator),
+        controller=ControllerSettings(kind="qp", qp=qp or QpSettings()),
+        plant=PlantSettings(kind="full"),
+    )

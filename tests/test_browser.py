@@ -29,7 +29,7 @@ from PIL import Image
 from locoman.model.reference import reference_point
 from locoman.outputs.visualize import write_html
 from locoman.sim.paths import line_path
-from locoman.sim.simulation import initial_hand_position, simulate
+from locoman.sim.scenario import Scenario, run, start_of_path
 
 BROWSERS = ("chromium", "chromium-browser")
 """Executables looked for on PATH (Debian's package ``chromium`` installs /usr/bin/chromium)."""
@@ -148,8 +148,8 @@ def test_chromium_draws_the_robot(tmp_path):
     browser = find_browser()
     robot = cached_robot("planar2")
     reference = reference_point(robot)
-    path = line_path(initial_hand_position(robot, reference), duration=20.0)
-    result = simulate(robot, path, duration=3.0, reference=reference)
+    path = line_path(start_of_path(robot, reference, "guided"), duration=20.0)
+    result = run(Scenario(duration=3.0), robot=robot, reference=reference, path=path)
     page = write_html(result, robot, tmp_path / "run.html")
     shot = tmp_path / "screenshot.png"
     attempts = screenshot(browser, page, shot, tmp_path / "profiles")

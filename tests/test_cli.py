@@ -270,16 +270,12 @@ def test_simulate_with_the_qp_controller(capsys, tmp_path):
     assert len(json.dumps(m)) < 20_000, "time series stay out of metrics.json"
 
 
-def test_unknown_solver_and_unsupported_faults(capsys, tmp_path):
+def test_unknown_solver(capsys, tmp_path):
     code, _, err = run(
         capsys, "simulate", "--controller", "qp", "--solver", "nope", "--out", str(tmp_path / "a")
     )
     assert_one_line_error(code, err, "'nope'", "daqp", "pip install")
-    code, _, err = run(
-        capsys, "simulate", "--controller", "qp", "--drop", "0.1", "--out", str(tmp_path / "b")
-    )
-    assert_one_line_error(code, err, "--drop", "paper")
-    assert not (tmp_path / "a").exists() and not (tmp_path / "b").exists()
+    assert not (tmp_path / "a").exists()
 
 
 def test_html_animation_is_written_and_never_overwritten(capsys, tmp_path):

@@ -18,7 +18,7 @@ from locoman.control.platform_law import Gains, LinearizingLaw
 from locoman.errors import SingularityError
 from locoman.model.constraints import WheelConstraints
 from locoman.paper.paper_model import PaperModel, lie_bracket
-from locoman.sim.simulation import platform_dynamics_for
+from locoman.model.platform_dynamics import platform_dynamics_for
 
 PAPER = PaperModel(LABMATE)
 

@@ -10,7 +10,7 @@ import functools
 
 import numpy as np
 import pytest
-from conftest import cached_robot
+from conftest import cached_robot, paper_scenario, start_of
 
 from locoman.control.measurement import MeasurementFaults
 from locoman.errors import ParameterError
@@ -18,7 +18,7 @@ from locoman.model.reference import reference_point
 from locoman.outputs.report import metrics
 from locoman.sim.faults import HandJerk, PlatformFaults
 from locoman.sim.paths import curve_path
-from locoman.sim.simulation import SimulationSettings, initial_hand_position, simulate
+from locoman.sim.scenario import run as run_scenario
 
 SPEED, T = 0.1, 0.01
 
@@ -27,12 +27,12 @@ SPEED, T = 0.1, 0.01
 def setup():
     robot = cached_robot("planar2")
     ref = reference_point(robot)
-    return robot, ref, curve_path(initial_hand_position(robot, ref), speed=SPEED)
+    return robot, ref, curve_path(start_of(robot, ref), speed=SPEED)
 
 
 def run(path=None, **settings):
     robot, ref, curve = setup()
-    return simulate(robot, path or curve, settings=SimulationSettings(**settings), reference=ref)
+    return run_scenario(paper_scenario(**settings), robot=robot, reference=ref, path=path or curve)
 
 
 def error(result) -> np.ndarray:

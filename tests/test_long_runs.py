@@ -8,12 +8,11 @@ from __future__ import annotations
 import resource
 
 import pytest
-from conftest import cached_robot
+from conftest import cached_robot, paper_scenario, qp_scenario
 
-from locoman.model.reference import arm_configuration, reference_point
+from locoman.model.reference import reference_point
 from locoman.sim.paths import random_smooth_path
-from locoman.sim.simulation import simulate
-from locoman.sim.wholebody import simulate_qp
+from locoman.sim.scenario import run, start_of_path
 
 HOUR = 3600.0
 
@@ -24,22 +23,26 @@ def _max_rss_mb() -> float:
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
 
 
-def _soak(run, arm: str, frame: str, seed: int, warm_up: float, record_property, label: str):
+def _soak(scenario, arm: str, tip: str, seed: int, warm_up: float, record_property, label: str):
     """Return the hour's RunSummary after a warm-up run; check memory stays flat."""
     robot = cached_robot(arm)
     ref = reference_point(robot)
-    q = arm_configuration(robot, ref.arm_configuration)
-    start = robot.frame_placement(q, getattr(robot, frame)).translation.copy()
+    start = start_of_path(robot, ref, tip)
     warm = run(
-        robot,
-        random_smooth_path(start, duration=warm_up, seed=seed),
+        scenario,
+        robot=robot,
+        path=random_smooth_path(start, duration=warm_up, seed=seed),
         reference=ref,
         summary_only=True,
     )
     assert warm.finite
     before = _max_rss_mb()
     summary = run(
-        robot, random_smooth_path(start, duration=HOUR, seed=seed), reference=ref, summary_only=True
+        scenario,
+        robot=robot,
+        path=random_smooth_path(start, duration=HOUR, seed=seed),
+        reference=ref,
+        summary_only=True,
     )
     growth = _max_rss_mb() - before
     throughput = HOUR / summary.wall_time_s
@@ -62,12 +65,12 @@ def _soak(run, arm: str, frame: str, seed: int, warm_up: float, record_property,
 
 
 def test_one_hour_with_the_paper_law(record_property):
-    run = _soak(simulate, "planar2", "guided_frame_id", 7, 120.0, record_property, "paper")
+    run = _soak(paper_scenario(), "planar2", "guided", 7, 120.0, record_property, "paper")
     assert run.max_tracking_error_m < 0.05
 
 
 def test_one_hour_with_the_qp(record_property):
-    run = _soak(simulate_qp, "puma", "ee_frame_id", 11, 60.0, record_property, "qp")
+    run = _soak(qp_scenario(), "puma", "ee", 11, 60.0, record_property, "qp")
     assert run.info["max_constraint_residual"] <= 1e-9
     assert run.info["qp_failures"] == 0
     assert run.info["max_limit_violation"] <= 1e-9

@@ -4,23 +4,19 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from conftest import ALL_ARMS, cached_robot
+from conftest import ALL_ARMS, cached_robot, qp_scenario, start_of
 
-from locoman.control.qp import QpSettings
-from locoman.model.reference import arm_configuration, reference_point
+from locoman.model.reference import reference_point
 from locoman.sim.paths import line_path
-from locoman.sim.wholebody import simulate_qp
+from locoman.sim.scenario import run
 
 
 @pytest.mark.parametrize("arm", ALL_ARMS)
 def test_short_qp_run(arm):
     robot = cached_robot(arm)
     ref = reference_point(robot)
-    q = arm_configuration(robot, ref.arm_configuration)
-    start = robot.frame_placement(q, robot.ee_frame_id).translation.copy()
-    result = simulate_qp(
-        robot, line_path(start), duration=2.0, settings=QpSettings(), reference=ref
-    )
+    path = line_path(start_of(robot, ref, "ee"))
+    result = run(qp_scenario(duration=2.0), robot=robot, reference=ref, path=path)
     assert result.info["qp_failures"] == 0
     assert result.info["max_constraint_residual"] <= 1e-9
     assert result.info["max_limit_violation"] <= 1e-9

@@ -3,7 +3,7 @@
 A meaningful comparison needs both on the same model.  The QP controls the full
 model (platform + arm); the law is computed here on the platform with the arm
 locked, as a rigid payload, at the arm's configuration
-(:func:`locoman.sim.wholebody.locked_arm_dynamics`).  The QP holds the arm with the
+(:func:`locoman.model.platform_dynamics.platform_dynamics_for` with a payload).  The QP holds the arm with the
 equality nu_dot_arm = 0 (``hold_arm``) at a state with the arm at rest, so the
 wheel rows of its dynamics are the locked model's, the arm torques are the holding
 torques, and with the regularization off the platform task's two rows fix the two
@@ -17,14 +17,16 @@ import functools
 import numpy as np
 import pytest
 import qpsolvers
-from conftest import assert_close, cached_robot
+from conftest import assert_close, cached_robot, paper_scenario, qp_scenario, start_of
 
-import locoman.sim.simulation as simulation
-from locoman.control.platform_law import LinearizingLaw
+from locoman.control.paper_controller import PaperController
+from locoman.control.platform_law import Gains, LinearizingLaw
 from locoman.control.qp import QpSettings, TaskWeights, build_controller
-from locoman.model.reference import arm_configuration, reference_point
+from locoman.model.platform_dynamics import platform_dynamics_for
+from locoman.model.reference import reference_point
 from locoman.sim.paths import OperatorPath
-from locoman.sim.wholebody import locked_arm_dynamics, simulate_qp
+from locoman.sim.reduced_plant import ReducedPlant
+from locoman.sim.scenario import build, run
 
 SOLVERS = list(qpsolvers.available_solvers)
 PLATFORM_ONLY = TaskWeights(platform=1.0, end_effector=0.0, manipulability=0.0, posture=0.0)
@@ -64,8 +66,8 @@ def test_wheel_torques_equal_the_law_on_the_locked_arm_model(arm, solver):
         theta[robot.arm_v] = arm_q
         nu = np.zeros(controller.state.nx)
         nu[:2] = rng.normal(0.0, 3.0, 2)
-        dynamics = locked_arm_dynamics(robot, arm_q)
-        law = LinearizingLaw(dynamics, ref.position_platform, simulation.SimulationSettings().gains)
+        dynamics = platform_dynamics_for(robot, arm_q)
+        law = LinearizingLaw(dynamics, ref.position_platform, Gains())
         q_platform = dynamics.configuration(platform_coordinates(robot, dynamics, theta))
         out = law.evaluate(q_platform, nu[:2], *rng.normal(0.0, 0.5, (3, 2)))
         controller.task("platform").set_target(out.outer)
@@ -97,19 +99,17 @@ def test_the_closed_loops_coincide():
     hold the arm at the sample instants only, and between them it drifts (7e-4 rad over the
     3 s), which the locked-arm plant cannot do."""
     robot, ref = setup("puma")
-    p0 = robot.frame_placement(
-        arm_configuration(robot, ref.arm_configuration), robot.guided_frame_id
-    ).translation.copy()
-    path = SmoothPath(p0, (0.2, 0.4), 3.0)
-    settings = platform_only(smoothing_enabled=False)
-    qp = simulate_qp(robot, path, settings=settings, reference=ref)
-    paper = simulation.simulate(
-        robot,
-        path,
-        settings=simulation.SimulationSettings(substeps=settings.substeps, smoothing_enabled=False),
-        reference=ref,
-        dynamics=locked_arm_dynamics(robot, ref.arm_configuration),
-    )
+    path = SmoothPath(start_of(robot, ref), (0.2, 0.4), 3.0)
+    qp_run = qp_scenario(platform_only(), smoothing_enabled=False)
+    qp = run(qp_run, robot=robot, reference=ref, path=path)
+    parts = build(paper_scenario(smoothing_enabled=False), robot=robot, reference=ref, path=path)
+    payload = ref.arm_configuration
+    parts.loop.plant = ReducedPlant(robot, payload, payload=payload)
+    parts.loop.controller = PaperController(
+        robot, ref, qp_run.controller, qp_run.estimator, 0.01,
+        dynamics=platform_dynamics_for(robot, payload),
+    )  # fmt: skip
+    paper = run(parts)
     assert qp.info["qp_failures"] == 0
     assert_close(qp.platform, paper.platform, 1e-4, "platform coordinates")
     assert_close(qp.reference_actual, paper.reference_actual, 1e-5, "P_r [m]")

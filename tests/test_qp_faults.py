@@ -5,22 +5,17 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from conftest import cached_robot
+from conftest import cached_robot, qp_scenario, start_of
 
 import locoman.control.qp.solvers as solvers
 from locoman.errors import ParameterError
-from locoman.model.reference import arm_configuration, reference_point
+from locoman.model.reference import reference_point
 from locoman.model.robot import load_robot
 from locoman.outputs.report import metrics
 from locoman.sim.paths import line_path
-from locoman.sim.wholebody import simulate_qp
+from locoman.sim.scenario import run
 
 T = 0.01
-
-
-def start_of(robot, ref):
-    q = arm_configuration(robot, ref.arm_configuration)
-    return robot.frame_placement(q, robot.ee_frame_id).translation.copy()
 
 
 def test_limits_that_exclude_the_start_are_refused_before_any_work():
@@ -30,7 +25,8 @@ def test_limits_that_exclude_the_start_are_refused_before_any_work():
     idx = robot.model.joints[joint].idx_q
     robot.model.upperPositionLimit[idx] = ref.arm_configuration[1] - 0.1
     with pytest.raises(ParameterError, match="puma_joint_2.*infeasible at the start"):
-        simulate_qp(robot, line_path(start_of(robot, ref)), duration=1.0, reference=ref)
+        path = line_path(start_of(robot, ref, "ee"))
+        run(qp_scenario(duration=1.0), robot=robot, reference=ref, path=path)
 
 
 def test_a_qp_infeasible_mid_run_stops_safely_and_recovers(monkeypatch):
@@ -50,7 +46,8 @@ def test_a_qp_infeasible_mid_run_stops_safely_and_recovers(monkeypatch):
     monkeypatch.setitem(solvers.NATIVE_BACKENDS, "daqp", Flaky)
     robot = cached_robot("puma")
     ref = reference_point(robot)
-    result = simulate_qp(robot, line_path(start_of(robot, ref)), duration=4.0, reference=ref)
+    path = line_path(start_of(robot, ref, "ee"))
+    result = run(qp_scenario(duration=4.0), robot=robot, reference=ref, path=path)
     assert result.info["qp_failures"] == len(window)
     m = metrics(result)
     assert m["faults"]["qp_failures"]["samples"] == len(window)
@@ -64,3 +61,25 @@ def test_a_qp_infeasible_mid_run_stops_safely_and_recovers(monkeypatch):
         "the stop is visible: the operator moved on while the robot braked"
     )
     assert error[result.time >= fault_end + 1.5].max() < 5e-3
+
+
+def test_measurement_faults_act_on_the_qp_controller_too():
+    """Drops and noise on the measurement link reach the QP's estimator as they reach the
+    paper's: the samples are counted, and the end effector (which tracks the operator's
+    input device, not the late readings) still stays within 5 mm after the transient."""
+    from dataclasses import replace
+
+    from locoman.control.measurement import MeasurementFaults
+    from locoman.sim.scenario import FaultSettings
+
+    robot = cached_robot("puma")
+    ref = reference_point(robot)
+    link = MeasurementFaults(drop_probability=0.2, noise_std=1e-3, seed=4)
+    scenario = replace(qp_scenario(duration=2.0), faults=FaultSettings(link=link))
+    result = run(scenario, robot=robot, reference=ref, path=line_path(start_of(robot, ref, "ee")))
+    m = metrics(result)
+    # 200 samples after the first, each lost with p = 0.2: 40 expected, 3 sigma = 17
+    assert 23 <= m["faults"]["dropped_measurements"]["samples"] <= 57
+    assert result.info["qp_failures"] == 0
+    error = np.linalg.norm(result.arm_tip - result.hand, axis=1)
+    assert error[result.time >= 1.0].max() < 5e-3

@@ -90,7 +90,7 @@ def test_every_solution_satisfies_the_differentiated_constraints(solver):
 
 def test_torques_are_the_reduced_dynamics():
     """tau = S^T M S nu_dot + S^T h is what the plant needs to produce nu_dot (eq. (6))."""
-    from locoman.sim.wholebody import WholeBodyPlant
+    from locoman.sim.full_plant import WholeBodyDynamics
 
     controller, q, v = controller_at("puma", seed=2)
     robot = controller.state.robot
@@ -98,7 +98,7 @@ def test_torques_are_the_reduced_dynamics():
     tau = controller.state.torques(nu_dot)
     theta = robot.coordinates.from_configuration(q)
     nu = v[controller.state.actuated_v]
-    assert_close(WholeBodyPlant(robot).acceleration(theta, nu, tau), nu_dot, 1e-9, "nu_dot")
+    assert_close(WholeBodyDynamics(robot).acceleration(theta, nu, tau), nu_dot, 1e-9, "nu_dot")
 
 
 def test_the_problem_is_a_printable_value():

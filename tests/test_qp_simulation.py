@@ -6,28 +6,29 @@ import functools
 
 import numpy as np
 import pytest
-from conftest import cached_robot
+from conftest import cached_robot, qp_scenario, start_of
 
 import locoman.control.qp.solvers as solvers
 from locoman.control.qp import QpSettings, TaskWeights, build_controller
-from locoman.model.reference import arm_configuration, reference_point
+from locoman.model.reference import reference_point
+from locoman.sim.full_plant import WholeBodyDynamics
 from locoman.sim.paths import curve_path, line_path
-from locoman.sim.wholebody import WholeBodyPlant, simulate_qp
+from locoman.sim.scenario import run
 
 
 @functools.cache
 def setup(arm: str):
     robot = cached_robot(arm)
     ref = reference_point(robot)
-    q = arm_configuration(robot, ref.arm_configuration)
-    return robot, ref, robot.frame_placement(q, robot.ee_frame_id).translation.copy()
+    return robot, ref, start_of(robot, ref, "ee")
 
 
 @functools.cache
 def panda_curve(manipulability: float):
     robot, ref, p0 = setup("panda")
     settings = QpSettings(weights=TaskWeights(manipulability=manipulability))
-    return simulate_qp(robot, curve_path(p0), duration=3.0, settings=settings, reference=ref)
+    scenario = qp_scenario(settings, duration=3.0)
+    return run(scenario, robot=robot, reference=ref, path=curve_path(p0))
 
 
 def tracking_error(result) -> np.ndarray:
@@ -40,7 +41,7 @@ def test_a_run_keeps_the_constraints_and_tracks_the_operator(manipulability):
     robot, ref, p0 = setup("panda")
     k = len(result.time)
     assert result.platform.shape == (k, 5) and result.arm.shape == (k, robot.n_arm)
-    assert result.torques.shape == (k, 2) and result.info["arm_torques"].shape == (k, robot.n_arm)
+    assert result.torques.shape == (k, 2) and result.arm_torques.shape == (k, robot.n_arm)
     assert result.info["qp_failures"] == 0 and result.info["solver"] == "daqp"
     assert result.info["max_constraint_residual"] <= 1e-9, "A qddot + dA qdot = 0"
     assert np.max(result.constraint_violation) < 1e-10
@@ -67,9 +68,8 @@ def test_torque_and_speed_limits_hold_when_the_operator_is_too_fast():
     both caps are reached, never exceeded (to rounding)."""
     robot, ref, p0 = setup("puma")
     settings = QpSettings(wheel_torque_limit=5.0, wheel_speed_limit=10.0)
-    result = simulate_qp(
-        robot, line_path(p0, speed=0.5, duration=2.0), settings=settings, reference=ref
-    )
+    path = line_path(p0, speed=0.5, duration=2.0)
+    result = run(qp_scenario(settings), robot=robot, reference=ref, path=path)
     assert result.info["qp_failures"] == 0
     assert np.max(np.abs(result.torques)) == pytest.approx(5.0, abs=1e-9)
     assert np.max(np.abs(result.wheel_rates)) <= 10.0
@@ -85,7 +85,7 @@ def test_a_joint_pushed_at_its_limit_stops_before_it():
         posture_gains=QpSettings().end_effector_gains,
     )
     controller = build_controller(robot, ref, settings)
-    plant = WholeBodyPlant(robot)
+    plant = WholeBodyDynamics(robot)
     joint = 2
     lower, upper = robot.arm_limits()
     posture = controller.task("posture")
@@ -120,7 +120,7 @@ def test_failed_solves_are_counted_and_the_robot_is_stopped(monkeypatch):
 
     monkeypatch.setitem(solvers.NATIVE_BACKENDS, "daqp", Failing)
     robot, ref, p0 = setup("puma")
-    result = simulate_qp(robot, line_path(p0), duration=0.5, reference=ref)
+    result = run(qp_scenario(duration=0.5), robot=robot, reference=ref, path=line_path(p0))
     assert result.info["qp_failures"] == len(result.time)
     assert result.info["qp_failure_times"][0] == 0.0
     assert np.max(np.abs(result.wheel_rates)) < 1e-9, "braked from rest: it never moves"

@@ -122,12 +122,12 @@ def test_a_failed_solve_falls_back_to_the_safe_stop_and_is_counted():
 
 def test_the_safe_stop_holds_the_robot_still_at_rest():
     """At rest the fallback is pure gravity compensation: nu_dot = 0 in the plant."""
-    from locoman.sim.wholebody import WholeBodyPlant
+    from locoman.sim.full_plant import WholeBodyDynamics
 
     controller, q, _ = puma_controller_problem()
     state = controller.state
     state.update(q, np.zeros(state.nv))
     torques = controller.fallback.torques(state)
     theta = state.robot.coordinates.from_configuration(q)
-    nu_dot = WholeBodyPlant(state.robot).acceleration(theta, np.zeros(state.nx), torques)
+    nu_dot = WholeBodyDynamics(state.robot).acceleration(theta, np.zeros(state.nx), torques)
     assert_close(nu_dot, np.zeros(state.nx), 1e-9, "nu_dot under the safe stop at rest")

@@ -15,7 +15,7 @@ from conftest import assert_close
 from locoman.outputs import figures, report
 from locoman.errors import LocomanError, OutputError, ParameterError
 from locoman.model.reference import ReferencePoint
-from locoman.sim.simulation import SimulationResult
+from locoman.sim.record import SCHEMA, SimulationResult
 
 STEPS, PERIOD, W_MAX = 200, 0.05, 0.08
 OFFSET_DIRECTION = np.array([math.cos(0.5), math.sin(0.5)])
@@ -49,8 +49,7 @@ def synthetic_result(steps: int = STEPS) -> SimulationResult:
     velocity = np.full(steps, 0.25)
     velocity[8:13] = DIP
     zeros2 = np.zeros((steps, 2))
-    return SimulationResult(
-        time=t,
+    series = dict(
         platform=platform,
         wheel_rates=np.column_stack([np.full(steps, 2.0), np.full(steps, 1.5)]),
         arm=arm,
@@ -66,6 +65,16 @@ def synthetic_result(steps: int = STEPS) -> SimulationResult:
         output_acceleration=zeros2,
         constraint_violation=1e-13 * t,
         holonomic=0.3 + 1e-10 * (t / t[-1]) ** 2,
+        arm_rates=np.zeros((steps, 2)),
+        arm_torques=np.zeros((steps, 2)),
+        pose_estimate=platform[:, :3].copy(),
+        qp_failed=np.zeros(steps),
+        constraint_residual=np.zeros(steps),
+    )
+    assert set(series) == {c.name for c in SCHEMA}, "the synthetic run fills every channel"
+    return SimulationResult(
+        time=t,
+        series=series,
         reference=ReferencePoint(
             arm_configuration=np.array([-math.pi / 4, math.pi / 2]),
             position_platform=np.array([0.5, 0.0]),
@@ -177,7 +186,7 @@ def test_write_outputs_writes_metrics_series_and_figures(tmp_path):
     assert table.shape == (STEPS, len(header))
     assert_close(table[:, header.index("phi_rad")], result.platform[:, 2], 1e-9, "phi column")
     assert_close(
-        table[:, header.index("w_ratio")], manipulability_ratio(result.time), 1e-9, "w ratio column"
+        table[:, header.index("w")] / W_MAX, manipulability_ratio(result.time), 1e-9, "w column"
     )
     assert not _leftovers(tmp_path)
 

@@ -12,14 +12,14 @@ import math
 
 import numpy as np
 import pytest
-from conftest import cached_robot
+from conftest import cached_robot, paper_scenario, start_of
 
 from locoman.control.platform_law import Gains
 from locoman.errors import ParameterError
 from locoman.model.reference import reference_point
 from locoman.outputs.report import metrics
 from locoman.sim.paths import OperatorPath, curve_path, line_path, slant_path
-from locoman.sim.simulation import SimulationSettings, initial_hand_position, simulate
+from locoman.sim.scenario import LoopSettings, run
 
 SPEED = 0.1
 MAKERS = {"line": line_path, "slant": slant_path, "curve": curve_path}
@@ -29,8 +29,8 @@ MAKERS = {"line": line_path, "slant": slant_path, "curve": curve_path}
 def paper_run(name: str):
     robot = cached_robot("planar2")
     ref = reference_point(robot)
-    path = MAKERS[name](initial_hand_position(robot, ref), speed=SPEED)
-    return simulate(robot, path, reference=ref)
+    path = MAKERS[name](start_of(robot, ref), speed=SPEED)
+    return run(paper_scenario(), robot=robot, reference=ref, path=path)
 
 
 @pytest.mark.parametrize("name", list(MAKERS))
@@ -102,9 +102,9 @@ class _Hold(OperatorPath):
 def test_exact_linearization_gives_output_acceleration_equal_to_v():
     robot = cached_robot("planar2")
     ref = reference_point(robot)
-    path = curve_path(initial_hand_position(robot, ref))
-    settings = SimulationSettings(delay=0, smoothing_enabled=False)
-    result = simulate(robot, path, duration=10.0, settings=settings, reference=ref)
+    path = curve_path(start_of(robot, ref))
+    scenario = paper_scenario(delay=0, smoothing_enabled=False, duration=10.0)
+    result = run(scenario, robot=robot, reference=ref, path=path)
     assert np.max(np.abs(result.output_acceleration - result.outer)) < 1e-8
 
 
@@ -114,11 +114,13 @@ def test_error_decays_like_the_designed_second_order_system():
     T = 1 ms perturbs this by O(wn T) = 0.2 %; the bound is 1 % of e0."""
     robot = cached_robot("planar2")
     ref = reference_point(robot)
-    start = initial_hand_position(robot, ref)
+    start = start_of(robot, ref)
     e0 = np.array([0.05, 0.03, 0.0])
     gains = Gains(2.0, 1.2)
-    settings = SimulationSettings(period=0.001, delay=0, smoothing_enabled=False, gains=gains)
-    result = simulate(robot, _Hold(start + e0), duration=4.0, settings=settings, reference=ref)
+    scenario = paper_scenario(
+        period=0.001, delay=0, smoothing_enabled=False, gains=gains, duration=4.0
+    )
+    result = run(scenario, robot=robot, reference=ref, path=_Hold(start + e0))
     wn, z = gains.natural_frequency, gains.damping_ratio
     s1 = -wn * (z - math.sqrt(z * z - 1))
     s2 = -wn * (z + math.sqrt(z * z - 1))
@@ -131,8 +133,8 @@ def test_error_decays_like_the_designed_second_order_system():
 
 def test_settings_are_validated():
     with pytest.raises(ParameterError, match="control period"):
-        SimulationSettings(period=0.0)
+        LoopSettings(period=0.0)
     with pytest.raises(ParameterError, match="delay"):
-        SimulationSettings(delay=-1)
+        paper_scenario(delay=-1)
     with pytest.raises(ParameterError, match="natural_frequency"):
         Gains(natural_frequency=-2.0)

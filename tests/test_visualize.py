@@ -23,7 +23,7 @@ from locoman.model.reference import reference_point
 from locoman.outputs.scene import MESHES, TRAIL_SEGMENTS_PER_SECOND, drawn_geometry, joint_node
 from locoman.outputs.visualize import RunViewer, write_html
 from locoman.sim.paths import line_path
-from locoman.sim.simulation import initial_hand_position, simulate
+from locoman.sim.scenario import Scenario, run, start_of_path
 
 SERVER_MODULE = b"meshcat.servers.zmqserver"
 
@@ -71,8 +71,8 @@ def robot():
 @pytest.fixture(scope="module")
 def result(robot):
     reference = reference_point(robot)
-    path = line_path(initial_hand_position(robot, reference), duration=20.0)
-    return simulate(robot, path, duration=2.0, reference=reference)
+    path = line_path(start_of_path(robot, reference, "guided"), duration=20.0)
+    return run(Scenario(duration=2.0), robot=robot, reference=reference, path=path)
 
 
 @pytest.fixture(scope="module")

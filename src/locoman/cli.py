@@ -11,8 +11,6 @@ import json
 import sys
 from pathlib import Path
 
-import numpy as np
-
 from locoman.errors import LocomanError
 
 SCENARIOS = ("line", "slant", "curve")
@@ -89,50 +87,49 @@ def _cmd_check_urdf(args: argparse.Namespace) -> int:
     return 0
 
 
-def _settings(args: argparse.Namespace):
-    """Return the SimulationSettings the command line asks for (validated)."""
+def scenario_from_args(args: argparse.Namespace, arm: str, trajectory: str):
+    """Return the :class:`~locoman.sim.scenario.Scenario` the command line asks for (validated)."""
     from locoman.control.measurement import MeasurementFaults
+    from locoman.control.platform_law import Gains
+    from locoman.control.qp import QpSettings, TaskWeights
+    from locoman.control.settings import ControllerSettings, EstimatorSettings
     from locoman.control.smoothing import SmoothingSettings
     from locoman.sim.faults import PlatformFaults
-    from locoman.sim.simulation import SimulationSettings
+    from locoman.sim.scenario import FaultSettings, PlantSettings, Scenario
 
-    return SimulationSettings(
-        delay=args.delay,
-        smoothing=SmoothingSettings(window=args.window, degree=args.degree),
-        faults=MeasurementFaults(noise_std=args.noise, drop_probability=args.drop, seed=args.seed),
-        platform_faults=PlatformFaults(
-            wheel_torque_limit=args.wheel_torque_limit,
-            stale_odometry=tuple(args.stale_odometry) if args.stale_odometry else None,
+    kind = getattr(args, "controller", "paper")
+    qp = QpSettings(
+        solver=getattr(args, "solver", "daqp"),
+        weights=TaskWeights() if getattr(args, "manipulability", True) else TaskWeights(
+            manipulability=0.0
         ),
-    )
-
-
-def _qp_settings(args: argparse.Namespace):
-    """Return the QpSettings the command line asks for (validated)."""
-    from locoman.control.qp import QpSettings, TaskWeights
-    from locoman.control.qp.solvers import check_solver
-    from locoman.control.smoothing import SmoothingSettings
-    from locoman.errors import ParameterError
-
-    unsupported = [
-        flag for flag, given in (
-            ("--drop", args.drop), ("--noise", args.noise),
-            ("--stale-odometry", args.stale_odometry), ("--hand-jump", args.hand_jump),
-        ) if given
-    ]  # fmt: skip
-    if unsupported:
-        raise ParameterError(
-            f"{', '.join(unsupported)} work with --controller paper only; drop them or use "
-            "the paper controller"
-        )
-    check_solver(args.solver)
-    weights = TaskWeights() if args.manipulability else TaskWeights(manipulability=0.0)
-    return QpSettings(
-        delay=args.delay,
-        smoothing=SmoothingSettings(window=args.window, degree=args.degree),
-        solver=args.solver,
-        weights=weights,
-        wheel_torque_limit=args.wheel_torque_limit,
+        wheel_torque_limit=args.wheel_torque_limit if kind == "qp" else None,
+    )  # fmt: skip
+    return Scenario(
+        arm=arm,
+        ee=getattr(args, "ee", None),
+        trajectory=trajectory,
+        duration=getattr(args, "duration", None),
+        estimator=EstimatorSettings(
+            delay=args.delay,
+            smoothing=SmoothingSettings(window=args.window, degree=args.degree),
+            odometry=args.odometry,
+        ),
+        controller=ControllerSettings(kind=kind, gains=Gains(args.omega_n, args.zeta), qp=qp),
+        plant=PlantSettings(
+            kind=args.plant or ("full" if kind == "qp" else "reduced"),
+            mass_scale=args.mass_scale,
+        ),
+        faults=FaultSettings(
+            link=MeasurementFaults(
+                noise_std=args.noise, drop_probability=args.drop, seed=args.seed
+            ),
+            platform=PlatformFaults(
+                wheel_torque_limit=args.wheel_torque_limit if kind == "paper" else None,
+                stale_odometry=tuple(args.stale_odometry) if args.stale_odometry else None,
+            ),
+            hand_jump=tuple(args.hand_jump) if args.hand_jump else None,
+        ),
     )
 
 
@@ -153,35 +150,19 @@ def _run(
     args: argparse.Namespace, arm, trajectory: str, out: Path, label: str, html: Path | None
 ) -> dict:
     """Validate everything, simulate, write the outputs; return the run's metrics."""
-    from locoman.model.reference import arm_configuration, reference_point
-    from locoman.model.robot import load_robot
     from locoman.outputs.figures import check_figure_settings
     from locoman.outputs.report import check_output_dir, metrics, write_outputs
-    from locoman.sim.paths import make_path
-    from locoman.sim.simulation import simulate
+    from locoman.sim.scenario import build, run
 
-    qp = getattr(args, "controller", "paper") == "qp"
-    settings = _qp_settings(args) if qp else _settings(args)
+    scenario = scenario_from_args(args, arm, trajectory)
+    if scenario.controller.kind == "qp":
+        from locoman.control.qp.solvers import check_solver
+
+        check_solver(scenario.controller.qp.solver)
     check_figure_settings(args.format, args.dpi)
     check_output_dir(out, args.force)
-    robot = load_robot(arm, ee=getattr(args, "ee", None))
-    ref = reference_point(robot)
-    frame = robot.ee_frame_id if qp else robot.guided_frame_id
-    start = robot.frame_placement(arm_configuration(robot, ref.arm_configuration), frame)
-    duration = getattr(args, "duration", None)
-    path = make_path(trajectory, start.translation.copy(), duration=duration or 20.0)
-    if args.hand_jump:
-        from locoman.sim.faults import HandJerk
-
-        at, dx, dy = args.hand_jump
-        path = HandJerk(path, at, np.array([dx, dy, 0.0]))
-    if qp:
-        from locoman.sim.wholebody import simulate_qp as run
-    else:
-        run = simulate
-    result = run(
-        robot, path, duration=duration, settings=settings, reference=ref, progress=Progress(label)
-    )
+    parts = build(scenario)
+    result = run(parts, progress=Progress(label))
     write_outputs(
         result,
         out,
@@ -193,7 +174,7 @@ def _run(
     if html is not None:
         from locoman.outputs.visualize import write_html
 
-        write_html(result, robot, html, meshes=args.html_meshes)
+        write_html(result, parts.robot, html, meshes=args.html_meshes)
     return metrics(result)
 
 
@@ -208,7 +189,7 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
 
     names = SCENARIOS if args.scenario == "all" else (args.scenario,)
     out = Path(args.out)
-    _settings(args)
+    scenario_from_args(args, "planar2", names[0])
     html = _check_html(args.html, args.force)
     several = len(names) > 1
     for name in names:
@@ -248,6 +229,26 @@ def _cmd_bench(args: argparse.Namespace) -> int:
 
 def _add_run_options(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--delay", type=int, default=5, help="measurement delay [samples]")
+    parser.add_argument(
+        "--omega-n", type=float, default=2.0,
+        help="natural frequency of the outer loop for P_r [rad/s]",
+    )  # fmt: skip
+    parser.add_argument(
+        "--zeta", type=float, default=1.2, help="damping ratio of the outer loop for P_r"
+    )
+    parser.add_argument(
+        "--odometry", choices=("ideal", "encoders"), default="ideal",
+        help="the controller's pose: the ideal pose sensor, or dead reckoning from the wheels",
+    )  # fmt: skip
+    parser.add_argument(
+        "--plant", choices=("reduced", "full"),
+        help="reduced: platform dynamics + passive arm (paper); full: platform + arm "
+        "(default: reduced for the paper controller, full for the QP)",
+    )  # fmt: skip
+    parser.add_argument(
+        "--mass-scale", type=float, default=1.0,
+        help="scale the platform body's mass and inertia in the plant only (a model error)",
+    )  # fmt: skip
     parser.add_argument("--window", type=int, default=20, help="smoothing window [samples]")
     parser.add_argument("--degree", type=int, default=2, help="smoothing polynomial degree")
     parser.add_argument(

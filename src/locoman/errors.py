@@ -46,3 +46,7 @@ class SolverError(LocomanError):
 
 class OutputError(LocomanError):
     """Results cannot be written where the user asked."""
+
+
+class SimulationError(LocomanError):
+    """A run went unstable (non-finite state) or left the range where it makes physical sense."""

@@ -17,59 +17,61 @@ def _paper_setup():
     from locoman.model.reference import reference_point
     from locoman.model.robot import load_robot
     from locoman.sim.paths import line_path
-    from locoman.sim.simulation import initial_hand_position
+    from locoman.sim.scenario import start_of_path
 
     robot = load_robot("planar2")
     ref = reference_point(robot)
-    return robot, ref, line_path(initial_hand_position(robot, ref))
+    return robot, ref, line_path(start_of_path(robot, ref, "guided"))
 
 
 def bench_paper_step(repeats: int = 2000) -> dict:
     """Return the median time of one paper-law control step [us].
 
-    The step is what the controller does every period: take the sensor reading
-    through the delay line, forward kinematics of the measured end point, the
-    sliding polynomial fit, and the linearizing law with its torques.  States
-    come from a real run of the ``line`` scenario so the law sees moving inputs.
+    The step is what the controller does every period: odometry, the measurement link's
+    delay line, forward kinematics of the measured end point, the sliding polynomial fit,
+    the outer loop and the linearizing law with its torques.  Readings come from a real
+    run of the ``line`` scenario so the law sees moving inputs.
     """
-    from locoman.sim.simulation import (
-        PaperController,
-        SimulationSettings,
-        platform_dynamics_for,
-        simulate,
-    )
+    from locoman.control.signals import OperatorAction, SensorReading
+    from locoman.sim.scenario import Scenario, build, run
 
     robot, ref, path = _paper_setup()
-    settings = SimulationSettings()
-    run = simulate(robot, path, duration=repeats * settings.period, reference=ref)
-    dyn = platform_dynamics_for(robot)
-    controller = PaperController(robot, dyn, ref, settings, path)
-    right, left = dyn.constraints.wheel_v
-    states = []
-    for k in range(len(run.time)):
-        theta = np.zeros(5)
-        theta[[0, 1, 2]] = run.platform[k, :3]
-        theta[[right, left]] = run.platform[k, 3:]
-        reading = np.concatenate([run.platform[k, :3], run.arm[k]])
-        states.append((dyn.configuration(theta), run.wheel_rates[k].copy(), reading))
+    scenario = Scenario(duration=repeats * 0.01)
+    record = run(scenario, robot=robot, reference=ref, path=path)
+    controller = build(scenario, robot=robot, reference=ref, path=path).loop.controller
+    controller.reset(np.zeros(3))
+    readings = [
+        SensorReading(
+            time=t, wheel_angles=record.platform[k, 3:], wheel_rates=record.wheel_rates[k],
+            arm_positions=record.arm[k], arm_rates=record.arm_rates[k],
+            pose=record.platform[k, :3],
+        )
+        for k, t in enumerate(record.time)
+    ]  # fmt: skip
+    actions = [OperatorAction(t, record.hand[k]) for k, t in enumerate(record.time)]
     times = []
     clock = time.perf_counter_ns
-    for k, (q, nu, reading) in enumerate(states):
+    for k, reading in enumerate(readings):
         t0 = clock()
-        controller.step(k * settings.period, q, nu, reading)
+        controller.step(reading.time, reading, actions[k])
         times.append(clock() - t0)
     return {"paper_step_us": statistics.median(times) / 1e3, "paper_steps": len(times)}
 
 
 def bench_scenario(runs: int = 3, duration: float = 20.0) -> dict:
-    """Return the median wall time of the 20 s ``line`` scenario and its real-time factor."""
-    from locoman.sim.simulation import simulate
+    """Return the median wall time of the 20 s ``line`` scenario and its real-time factor.
+
+    The time is that of :func:`locoman.sim.scenario.run` with the robot already loaded:
+    building the plant and controller, the loop, and the record with its diagnostics.
+    """
+    from locoman.sim.scenario import Scenario, run
 
     robot, ref, path = _paper_setup()
+    scenario = Scenario(duration=duration)
     walls = []
     for _ in range(runs):
         t0 = time.perf_counter()
-        simulate(robot, path, duration=duration, reference=ref)
+        run(scenario, robot=robot, reference=ref, path=path)
         walls.append(time.perf_counter() - t0)
     wall = statistics.median(walls)
     return {

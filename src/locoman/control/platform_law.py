@@ -74,10 +74,78 @@ class LawOutput:
     """Phi (2 x 2)."""
 
 
+class ReferenceOutput:
+    r"""The output y = P_r of a point fixed on the platform, and its rate (eqs. (31)-(34)).
+
+    :math:`\dot y = \Phi\nu` with :math:`\Phi = R(\phi)\,\Phi_{local}`: the point's
+    LOCAL Jacobian on the root body is constant, taken from Pinocchio once.
+
+    :param model: a model whose joint 1 is the planar root.
+    :param wheel_basis: the columns of S for the two wheel rates (nv x 2).
+    :param reference_point: (x_r^c, y_r^c) in the platform frame [m].
+    """
+
+    def __init__(self, model: pin.Model, wheel_basis: np.ndarray, reference_point) -> None:
+        self.reference_point = np.asarray(reference_point, dtype=float).reshape(2)
+        self.model = model.copy()
+        placement = pin.SE3(np.eye(3), np.array([*self.reference_point, 0.0]))
+        self.frame_id = self.model.addFrame(
+            pin.Frame("reference_point", 1, 0, placement, pin.OP_FRAME)
+        )
+        self.data = self.model.createData()
+        pin.computeJointJacobians(self.model, self.data, pin.neutral(self.model))
+        pin.updateFramePlacements(self.model, self.data)
+        local = pin.getFrameJacobian(self.model, self.data, self.frame_id, pin.LOCAL)
+        self._point_jacobian_rows = (local[:2] @ wheel_basis).tolist()  # P_r rate, platform frame
+        self._yaw_coefficients = (local[5] @ wheel_basis).tolist()  # heading rate
+        self._reference_xy = self.reference_point.tolist()
+        self._root_q = model.joints[1].idx_q
+
+    def state(self, q: np.ndarray, nu: np.ndarray) -> tuple[float, ...]:
+        """Return (y_x, y_y, dy_x, dy_y, omega, Phi00, Phi01, Phi10, Phi11) as floats.
+
+        ``q`` is the model's configuration, ``nu`` starts with the two wheel rates.
+        """
+        # 2 x 2 algebra on Python floats: numpy's per-call overhead would dominate here.
+        i = self._root_q
+        x, y0, c, s = q[i : i + 4].tolist()
+        n0, n1 = float(nu[0]), float(nu[1])
+        (p00, p01), (p10, p11) = self._point_jacobian_rows
+        w0, w1 = self._yaw_coefficients
+        lx, ly = p00 * n0 + p01 * n1, p10 * n0 + p11 * n1
+        f00, f01 = c * p00 - s * p10, c * p01 - s * p11  # Phi = R(phi) Phi_local, eq. (34)
+        f10, f11 = s * p00 + c * p10, s * p01 + c * p11
+        rx, ry = self._reference_xy
+        return (
+            x + c * rx - s * ry, y0 + s * rx + c * ry,  # eqs. (31)-(32)
+            c * lx - s * ly, s * lx + c * ly,
+            w0 * n0 + w1 * n1, f00, f01, f10, f11,
+        )  # fmt: skip
+
+
+class OuterLoop:
+    r"""The outer loop :math:`v = \ddot y_d + K_d(\dot y_d - \dot y) + K_p(y_d - y)` (eq. (41))."""
+
+    def __init__(self, gains: Gains = Gains()) -> None:
+        self.gains = gains
+        self._kp, self._kd = gains.kp, gains.kd
+
+    def acceleration(
+        self, output: tuple[float, ...], y_d: np.ndarray, yd_d: np.ndarray, ydd_d: np.ndarray
+    ) -> tuple[float, float]:
+        """Return v [m/s^2] for the output state of :meth:`ReferenceOutput.state`."""
+        yx, yy, ydx, ydy = output[:4]
+        dx, dy = y_d.tolist()
+        vx, vy = yd_d.tolist()
+        ax, ay = ydd_d.tolist()
+        kp, kd = self._kp, self._kd
+        return ax + kd * (vx - ydx) + kp * (dx - yx), ay + kd * (vy - ydy) + kp * (dy - yy)
+
+
 class LinearizingLaw:
     """The platform law for a reference point fixed in the platform frame.
 
-    :param dynamics: the platform's reduced dynamics.
+    :param dynamics: the platform's reduced dynamics (the controller's own model).
     :param reference_point: (x_r^c, y_r^c) in the platform frame [m].
     :param gains: outer-loop gains.
     """
@@ -90,23 +158,14 @@ class LinearizingLaw:
     ) -> None:
         self.dynamics = dynamics
         self.gains = gains
-        self.reference_point = np.asarray(reference_point, dtype=float).reshape(2)
-        model = dynamics.model
-        self.model = model.copy()
-        placement = pin.SE3(np.eye(3), np.array([*self.reference_point, 0.0]))
-        self.frame_id = self.model.addFrame(
-            pin.Frame("reference_point", 1, 0, placement, pin.OP_FRAME)
+        self.reference = ReferenceOutput(dynamics.model, dynamics.S, reference_point)
+        self.reference_point = self.reference.reference_point
+        self.model, self.data, self.frame_id = (
+            self.reference.model,
+            self.reference.data,
+            self.reference.frame_id,
         )
-        self.data = self.model.createData()
-        self._zero = np.zeros(model.nv)
-        pin.computeJointJacobians(self.model, self.data, pin.neutral(self.model))
-        pin.updateFramePlacements(self.model, self.data)
-        local = pin.getFrameJacobian(self.model, self.data, self.frame_id, pin.LOCAL)
-        self._point_jacobian_rows = (local[:2] @ dynamics.S).tolist()  # P_r rate, platform frame
-        self._yaw_coefficients = (local[5] @ dynamics.S).tolist()  # heading rate
-        self._reference_xy = self.reference_point.tolist()
-        self._kp, self._kd = gains.kp, gains.kd
-        self._root_q = model.joints[1].idx_q
+        self.outer_loop = OuterLoop(gains)
         self._input_rows = dynamics.input_map.tolist()
         axle_x = dynamics.constraints.axle_midpoint[0]
         if abs(self.reference_point[0] - axle_x) < 1e-6:
@@ -121,6 +180,22 @@ class LinearizingLaw:
         pin.framesForwardKinematics(self.model, self.data, q)
         return self.data.oMf[self.frame_id].translation[:2].copy()
 
+    def torques(
+        self, q: np.ndarray, nu: np.ndarray, output: tuple[float, ...], outer: tuple[float, float]
+    ) -> np.ndarray:
+        """Return the wheel torques (tau_r, tau_l) [N m] that make d2y/dt2 = v (eqs. (39)-(40))."""
+        ydx, ydy, omega, f00, f01, f10, f11 = output[2:]
+        ox, oy = outer
+        # v - Phi_dot nu, with Phi_dot nu = omega e_z x dy/dt (classical acceleration of P_r)
+        bx, by = ox + omega * ydy, oy - omega * ydx
+        det = f00 * f11 - f01 * f10
+        u0, u1 = (f11 * bx - f01 * by) / det, (f00 * by - f10 * bx) / det  # eq. (40)
+        n0, n1 = float(nu[0]), float(nu[1])
+        (m00, m01), (m10, m11), (h0, h1) = self.dynamics.reduced_terms_floats(q, n0, n1)
+        g0, g1 = m00 * u0 + m01 * u1 + h0, m10 * u0 + m11 * u1 + h1
+        (e00, e01), (e10, e11) = self._input_rows
+        return np.array((e00 * g0 + e01 * g1, e10 * g0 + e11 * g1))  # eq. (39)
+
     def evaluate(
         self,
         q: np.ndarray,
@@ -130,37 +205,13 @@ class LinearizingLaw:
         ydd_desired: np.ndarray,
     ) -> LawOutput:
         """Return the torques of eqs. (39)-(40) tracking (y_d, dy_d/dt, d2y_d/dt2)."""
-        # 2 x 2 algebra on Python floats: numpy's per-call overhead would dominate here.
-        i = self._root_q
-        x, y0, c, s = q[i : i + 4].tolist()
-        n0, n1 = nu.tolist()
-        (p00, p01), (p10, p11) = self._point_jacobian_rows
-        w0, w1 = self._yaw_coefficients
-        lx, ly = p00 * n0 + p01 * n1, p10 * n0 + p11 * n1
-        omega = w0 * n0 + w1 * n1
-        ydx, ydy = c * lx - s * ly, s * lx + c * ly
-        f00, f01 = c * p00 - s * p10, c * p01 - s * p11  # Phi = R(phi) Phi_local, eq. (34)
-        f10, f11 = s * p00 + c * p10, s * p01 + c * p11
-        rx, ry = self._reference_xy
-        yx, yy = x + c * rx - s * ry, y0 + s * rx + c * ry  # eqs. (31)-(32)
-        dx, dy = y_desired.tolist()
-        vx, vy = yd_desired.tolist()
-        ax, ay = ydd_desired.tolist()
-        kp, kd = self._kp, self._kd
-        ox = ax + kd * (vx - ydx) + kp * (dx - yx)
-        oy = ay + kd * (vy - ydy) + kp * (dy - yy)
-        # v - Phi_dot nu, with Phi_dot nu = omega e_z x dy/dt (classical acceleration of P_r)
-        bx, by = ox + omega * ydy, oy - omega * ydx
-        det = f00 * f11 - f01 * f10
-        u0, u1 = (f11 * bx - f01 * by) / det, (f00 * by - f10 * bx) / det  # eq. (40)
-        (m00, m01), (m10, m11), (h0, h1) = self.dynamics.reduced_terms_floats(q, n0, n1)
-        g0, g1 = m00 * u0 + m01 * u1 + h0, m10 * u0 + m11 * u1 + h1
-        (e00, e01), (e10, e11) = self._input_rows
-        tau = np.array((e00 * g0 + e01 * g1, e10 * g0 + e11 * g1))  # eq. (39)
+        output = self.reference.state(q, nu)
+        outer = self.outer_loop.acceleration(output, y_desired, yd_desired, ydd_desired)
+        f00, f01, f10, f11 = output[5:]
         return LawOutput(
-            tau,
-            np.array((yx, yy)),
-            np.array((ydx, ydy)),
-            np.array((ox, oy)),
+            self.torques(q, nu, output, outer),
+            np.array(output[:2]),
+            np.array(output[2:4]),
+            np.array(outer),
             np.array(((f00, f01), (f10, f11))),
         )

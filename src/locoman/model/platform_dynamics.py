@@ -20,8 +20,11 @@ import math
 import numpy as np
 import pinocchio as pin
 
+from locoman.errors import ParameterError
+
 from .constraints import WheelConstraints
 from .coordinates import Coordinates
+from .robot import MobileManipulator, platform_models
 
 
 def solve2(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -228,3 +231,39 @@ class PlatformDynamics:
         rates.append((m11 * r0 - m01 * r1) / det)
         rates.append((m00 * r1 - m10 * r0) / det)
         return np.array(rates)
+
+
+def platform_dynamics_for(
+    robot: MobileManipulator, locked_arm: np.ndarray | None = None, mass_scale: float = 1.0
+) -> PlatformDynamics:
+    """Return the platform's reduced dynamics, on a model of its own.
+
+    By default the arm's dynamics are neglected, as in section 4: the platform alone
+    when it was built from PlatformParameters, otherwise the robot with every joint but
+    the wheels locked at neutral.  With ``locked_arm`` [rad], the arm rides as a rigid
+    payload at that configuration.  ``mass_scale`` multiplies the mass and the rotational
+    inertia of the platform's body (the root body, wheels excluded): a model error.
+    """
+    if not (math.isfinite(mass_scale) and mass_scale > 0.0):
+        raise ParameterError(f"mass_scale must be a finite number > 0, got {mass_scale!r}")
+    if robot.platform is not None and locked_arm is None:
+        model = platform_models(robot.platform).model
+    else:
+        wheels = (robot.right_wheel, robot.left_wheel)
+        locked = [j for j in range(2, robot.model.njoints) if robot.model.names[j] not in wheels]
+        theta = np.zeros(robot.model.nv)
+        if locked_arm is not None:
+            theta[robot.arm_v] = locked_arm
+        model = pin.buildReducedModel(
+            robot.model, locked, robot.coordinates.to_configuration(theta)
+        )
+    if mass_scale != 1.0:
+        body = model.inertias[1]
+        model.inertias[1] = pin.Inertia(
+            body.mass * mass_scale, body.lever.copy(), body.inertia * mass_scale
+        )
+    constraints = WheelConstraints(
+        model, robot.right_wheel, robot.left_wheel, robot.wheel_radius,
+        tuple(robot.constraints.centres),
+    )  # fmt: skip
+    return PlatformDynamics(model, constraints)

@@ -24,7 +24,7 @@ from matplotlib.figure import Figure
 from matplotlib.patches import Polygon
 
 from locoman.errors import OutputError, ParameterError
-from locoman.sim.simulation import SimulationResult
+from locoman.sim.record import SimulationResult
 
 FIGURES = (
     "trajectory_Po",

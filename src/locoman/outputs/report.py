@@ -9,7 +9,6 @@ before a long simulation rather than after it.
 
 from __future__ import annotations
 
-import dataclasses
 import json
 import math
 import os
@@ -21,28 +20,33 @@ import numpy as np
 
 from locoman.errors import LocomanError, OutputError, ParameterError
 from locoman.outputs import figures as _figures
-from locoman.sim.simulation import SimulationResult
+from locoman.sim.record import SimulationResult
 
 _TEMP_PREFIX = ".locoman-"
 
 
+_SCORED = (
+    "platform", "wheel_rates", "arm", "hand", "arm_tip", "reference_actual", "manipulability",
+    "forward_velocity", "constraint_violation", "holonomic",
+)  # fmt: skip
+"""The channels the metrics read: each must be finite for the metrics to mean anything."""
+
+
 def _check_finite(result: SimulationResult) -> None:
-    """Raise LocomanError naming the first series with a NaN or infinite value."""
+    """Raise LocomanError naming the first scored channel with a NaN or infinite value."""
     steps = len(result.time)
-    for f in dataclasses.fields(result):
-        value = getattr(result, f.name)
-        if not isinstance(value, np.ndarray):
-            continue
+    for name in _SCORED:
+        value = result.series[name]
         if len(value) != steps:
             raise LocomanError(
-                f"series '{f.name}' has {len(value)} samples but 'time' has {steps}; the "
+                f"series '{name}' has {len(value)} samples but 'time' has {steps}; the "
                 "result is inconsistent"
             )
         bad = ~np.isfinite(value.reshape(steps, -1)).all(axis=1)
         if bad.any():
             k = int(np.argmax(bad))
             raise LocomanError(
-                f"series '{f.name}' is not finite at sample {k} (t = {result.time[k]:.3f} s); "
+                f"series '{name}' is not finite at sample {k} (t = {result.time[k]:.3f} s); "
                 "the run diverged, so no metrics can be computed"
             )
     if not (math.isfinite(result.w_max) and result.w_max > 0.0):
@@ -62,17 +66,6 @@ def _plain(value):
     if value is None or isinstance(value, (bool, int, float, str)):
         return value
     return str(value)
-
-
-_INFO_SERIES_LIMIT = 16
-"""Info entries longer than this are time series: they belong to timeseries.csv, not metrics."""
-
-
-def _scalar_info(info: dict) -> dict:
-    return {
-        k: v for k, v in info.items()
-        if np.ndim(v) == 0 or len(np.asarray(v, dtype=object).reshape(-1)) <= _INFO_SERIES_LIMIT
-    }  # fmt: skip
 
 
 def metrics(result: SimulationResult, settle_time: float = 5.0) -> dict:
@@ -117,36 +110,16 @@ def metrics(result: SimulationResult, settle_time: float = 5.0) -> dict:
         "sim_time_s": float(t[-1]),
         "wall_time_s": float(result.wall_time_s),
         "steps": len(t),
-        "info": _plain(_scalar_info(result.info)),
+        "info": _plain(result.info),
         "faults": _plain(getattr(result, "faults", {})),
         "qp_failures": int(result.info.get("qp_failures", 0)),
         "max_limit_violation": float(result.info.get("max_limit_violation", 0.0)),
     }
 
 
-def timeseries_columns(n_arm: int) -> list[str]:
-    """Return the header of ``timeseries.csv``: one name per column, with its unit."""
-    return [
-        "t_s", "x_c_m", "y_c_m", "phi_rad", "theta_r_rad", "theta_l_rad",
-        "nu_r_radps", "nu_l_radps",
-        *(f"arm{j + 1}_rad" for j in range(n_arm)),
-        "hand_x_m", "hand_y_m", "hand_z_m", "tip_x_m", "tip_y_m", "tip_z_m",
-        "y_d_x_m", "y_d_y_m", "p_r_x_m", "p_r_y_m", "p_o_x_m", "p_o_y_m",
-        "v_po_mps", "w", "w_ratio",
-        "tau_r_Nm", "tau_l_Nm", "v_x_mps2", "v_y_mps2", "ydd_x_mps2", "ydd_y_mps2",
-        "constraint_violation_mps", "holonomic_rad",
-    ]  # fmt: skip
-
-
 def timeseries(result: SimulationResult) -> np.ndarray:
-    """Return the (k, m) table of ``timeseries.csv``, columns as :func:`timeseries_columns`."""
-    return np.column_stack([
-        result.time, result.platform, result.wheel_rates, result.arm, result.hand, result.arm_tip,
-        result.reference_desired, result.reference_actual, result.axle_midpoint,
-        result.forward_velocity, result.manipulability, result.manipulability / result.w_max,
-        result.torques, result.outer, result.output_acceleration,
-        result.constraint_violation, result.holonomic,
-    ])  # fmt: skip
+    """Return the (k, m) table of ``timeseries.csv``, columns as its ``header()``."""
+    return result.table()
 
 
 def _umask() -> int:
@@ -232,7 +205,7 @@ def write_outputs(
             timeseries(result),
             delimiter=",",
             fmt="%.10g",
-            header=",".join(timeseries_columns(result.arm.shape[1])),
+            header=",".join(result.header()),
             comments="",
         )
         if figures:

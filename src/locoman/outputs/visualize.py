@@ -35,7 +35,7 @@ from meshcat.animation import Animation
 
 from locoman.errors import OutputError, ParameterError
 from locoman.model.robot import MobileManipulator
-from locoman.sim.simulation import SimulationResult
+from locoman.sim.record import SimulationResult
 
 from .scene import (
     CAMERA_DIRECTION,

@@ -2,7 +2,7 @@
 
 :func:`compare_controllers` runs, for one arm on the LABMATE and each of the
 paper's three paths (section 5, Figure 2): (a) the paper's law with the passive
-arm (:func:`locoman.sim.simulation.simulate`), (b) the QP without the manipulability
+arm, (b) the QP without the manipulability
 task, (c) the QP with it; and reports the metrics of ``docs/qp.md``.  A fourth
 controller, (d), adds the yaw damping task to (c): the paper's future work, a
 platform that also weighs its own maneuvers.
@@ -15,12 +15,13 @@ from dataclasses import replace
 import numpy as np
 
 from locoman.control.qp.settings import QpSettings
-from locoman.model.reference import arm_configuration, reference_point
+from locoman.control.settings import ControllerSettings
+from locoman.model.reference import reference_point
 from locoman.model.robot import load_robot
 
 from .paths import curve_path, line_path, slant_path
-from .simulation import SimulationResult, simulate
-from .wholebody import simulate_qp
+from .record import SimulationResult
+from .scenario import PlantSettings, Scenario, run, start_of_path
 
 PATHS = {"line": line_path, "slant": slant_path, "curve": curve_path}
 CONTROLLERS = {
@@ -78,20 +79,21 @@ def compare_controllers(
     settings = settings or QpSettings()
     without = replace(settings, weights=replace(settings.weights, manipulability=0.0))
     damped = replace(settings, weights=replace(settings.weights, yaw_damping=yaw_damping_weight))
-    start = robot.frame_placement(
-        arm_configuration(robot, reference.arm_configuration), robot.ee_frame_id
-    ).translation.copy()
+    paper = Scenario(arm=arm, speed=speed, duration=duration)
+    qp = replace(paper, plant=PlantSettings(kind="full"))
+    scenarios = {
+        "a": paper,
+        "b": replace(qp, controller=ControllerSettings(kind="qp", qp=without)),
+        "c": replace(qp, controller=ControllerSettings(kind="qp", qp=settings)),
+    }
+    if yaw_damping_weight > 0.0:
+        scenarios["d"] = replace(qp, controller=ControllerSettings(kind="qp", qp=damped))
+    start = start_of_path(robot, reference, "ee")
     rows = []
     for name in paths:
         path = PATHS[name](start, speed=speed, duration=duration)
-        runs = {
-            "a": simulate(robot, path, reference=reference),
-            "b": simulate_qp(robot, path, settings=without, reference=reference),
-            "c": simulate_qp(robot, path, settings=settings, reference=reference),
-        }
-        if yaw_damping_weight > 0.0:
-            runs["d"] = simulate_qp(robot, path, settings=damped, reference=reference)
-        for key, result in runs.items():
+        for key, scenario in scenarios.items():
+            result = run(scenario, robot=robot, reference=reference, path=path)
             rows.append({"path": name, "controller": key, **run_metrics(result, transient)})
     targets = evaluate_targets(rows, "curve" in paths)
     return {

@@ -8,6 +8,7 @@ every fault as it acts.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 
@@ -98,3 +99,43 @@ class FaultLog:
             name: {"samples": n, "duration_s": n * self.period}
             for name, n in sorted(self.counts.items())
         }
+
+
+class FaultySensors:
+    """The plant's sensors as the controller receives them, with the stale-odometry fault.
+
+    While a stale-odometry burst is under way the pose sensor and the wheel encoders keep
+    returning what they read when it began (a frozen odometry process).
+    """
+
+    def __init__(self, faults: PlatformFaults, log: FaultLog) -> None:
+        self.faults, self.log = faults, log
+        self._held: tuple[np.ndarray | None, np.ndarray] | None = None
+
+    def apply(self, reading, t: float):
+        """Return ``reading`` (taken at the loop's time ``t`` [s]) with the odometry frozen
+        while the fault acts."""
+        stale = self.faults.odometry_is_stale(t)
+        self.log.count("stale_odometry", stale)
+        if stale and self._held is not None:
+            pose, wheels = self._held
+            return dataclasses.replace(reading, pose=pose, wheel_angles=wheels)
+        self._held = (reading.pose, reading.wheel_angles)
+        return reading
+
+
+class Actuators:
+    """The torques the plant receives: the controller's, saturated by the torque-limit fault."""
+
+    def __init__(self, faults: PlatformFaults, log: FaultLog) -> None:
+        self.faults, self.log = faults, log
+
+    def apply(self, torques: np.ndarray) -> np.ndarray:
+        """Return ``torques`` with the wheel torques clipped to the fault's limit."""
+        wheels, clipped = self.faults.saturate(torques[:2])
+        self.log.count("wheel_torque_saturation", clipped)
+        if not clipped:
+            return torques
+        out = torques.copy()
+        out[:2] = wheels
+        return out

@@ -26,47 +26,9 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
+from locoman.control.signals import OperatorAction, SensorReading
 
-@dataclass(frozen=True)
-class OperatorAction:
-    """What the operator does during one control period.
-
-    ``hand`` is where the operator's hand is [m, world frame], with its velocity
-    [m/s] and acceleration [m/s^2].  A kinematic operator (``path`` mode) makes the
-    arm's guided point follow it; a pulling operator joins it to the end effector
-    by a spring-damper.
-    """
-
-    time: float
-    hand: np.ndarray
-    hand_velocity: np.ndarray
-    hand_acceleration: np.ndarray
-    event: str | None = None
-    """An operator-side fault acting now (e.g. ``"hand_jerk"``), counted in the log."""
-
-
-@dataclass(frozen=True)
-class SensorReading:
-    """What the robot's sensors give at one instant (SI units, radians).
-
-    ``pose`` is an ideal pose sensor (x_c, y_c, phi) that passes the plant's true
-    pose through; it exists for the paper's setting and for tests.  A controller that
-    dead-reckons its odometry uses only the wheel encoders.
-    """
-
-    time: float
-    wheel_angles: np.ndarray
-    """(2,) encoder angles theta_r, theta_l [rad], unwrapped."""
-    wheel_rates: np.ndarray
-    """(2,) encoder rates [rad/s]."""
-    arm_positions: np.ndarray
-    """(n_arm,) joint readings [rad, or m for a prismatic joint]."""
-    arm_rates: np.ndarray
-    """(n_arm,) joint rates [rad/s or m/s]."""
-    pose: np.ndarray | None = None
-    """(3,) x_c, y_c, phi of an ideal pose sensor [m, rad], or None."""
-    wrench: np.ndarray | None = None
-    """(6,) a wrist force/torque reading (force first) [N, N m], or None."""
+__all__ = ["OperatorAction", "Plant", "PlantState", "SensorReading"]
 
 
 @dataclass(frozen=True)
@@ -77,8 +39,8 @@ class PlantState:
     """(nv,) generalized coordinates of the controller's robot model."""
     nu: np.ndarray
     """(2 + n_arm,) wheel rates then arm rates."""
-    acceleration: np.ndarray | None = None
-    """(2 + n_arm,) d nu/dt at this instant, where the plant computes it (for the ÿ = v check)."""
+    velocity: np.ndarray | None = None
+    """(nv,) the true Pinocchio velocity (base frame) where it is not S nu (a slipping plant)."""
     extras: dict = field(default_factory=dict)
     """Plant-specific diagnostics (slip at the contacts, operator force, ...), all floats."""
 

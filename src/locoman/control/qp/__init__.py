@@ -3,12 +3,12 @@
 ``build_qp(state, tasks, limits) -> qpsolvers.Problem`` and
 ``solve_qp(problem, solver) -> qpsolvers.Solution``; a control loop uses
 :class:`WholeBodyController` (from :func:`build_controller`) and
-:func:`locoman.sim.wholebody.simulate_qp` runs the closed loop.
+:class:`locoman.control.qp_controller.QpController` drives it from the loop.
 """
 
 from .blocks import Bounds, Objective
 from .builder import actuator_effort, build_controller
-from .controller import Command, WholeBodyController
+from .controller import QpStep, WholeBodyController
 from .fallback import SafeStop
 from .problem import (
     build_full_qp,
@@ -31,7 +31,7 @@ from .state import WholeBodyState
 
 __all__ = [
     "Bounds",
-    "Command",
+    "QpStep",
     "DaqpBackend",
     "Objective",
     "ProxqpBackend",

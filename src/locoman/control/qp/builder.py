@@ -35,14 +35,18 @@ def actuator_effort(robot: MobileManipulator, settings: QpSettings) -> np.ndarra
 
 
 def build_controller(
-    robot: MobileManipulator, reference: ReferencePoint, settings: QpSettings
+    robot: MobileManipulator,
+    reference: ReferencePoint,
+    settings: QpSettings,
+    period: float = 0.01,
 ) -> WholeBodyController:
     """Return the controller with the tasks platform, end_effector, manipulability, posture,
     yaw_damping (each weighted by ``settings.weights``, by name).
 
     Limits: ``torque`` (every actuator), ``position`` and ``velocity`` (arm joints,
     from the model), ``wheel_speed`` if ``settings.wheel_speed_limit`` is set, and
-    ``hold`` (nu_dot_arm = 0) if ``settings.hold_arm``.
+    ``hold`` (nu_dot_arm = 0) if ``settings.hold_arm``.  ``period`` [s] is the control
+    period, the step of the limits' look-ahead.
     """
     state = WholeBodyState(robot, reference.position_platform)
     weights = settings.weights
@@ -68,7 +72,7 @@ def build_controller(
             state,
             lower,
             upper,
-            settings.period,
+            period,
             settings.position_horizon,
             settings.position_margin,
         ),
@@ -81,7 +85,7 @@ def build_controller(
                 state,
                 robot.arm_v[bounded],
                 rates[bounded],
-                settings.period,
+                period,
                 settings.velocity_scale,
             )
         )
@@ -92,7 +96,7 @@ def build_controller(
                 state,
                 wheels,
                 np.full(2, settings.wheel_speed_limit),
-                settings.period,
+                period,
                 settings.velocity_scale,
                 name="wheel_speed",
             )

@@ -19,7 +19,7 @@ from .state import WholeBodyState
 
 
 @dataclass(frozen=True)
-class Command:
+class QpStep:
     """What one control step returns."""
 
     torques: np.ndarray
@@ -83,16 +83,16 @@ class WholeBodyController:
         self.state.update(q, v)
         return build_qp(self.state, self.tasks.values(), self.limits.values(), self.regularization)
 
-    def step(self, q: np.ndarray, v: np.ndarray) -> Command:
+    def step(self, q: np.ndarray, v: np.ndarray) -> QpStep:
         """Return the torques for (q, v): the QP's, or the fallback's if the solve failed."""
         problem = self.build(q, v)
         solution = self.solver.solve(problem)
         self.steps += 1
         if solution.found and np.all(np.isfinite(solution.x)):
             x = solution.x
-            return Command(self.state.torques(x), x, True, problem, solution)
+            return QpStep(self.state.torques(x), x, True, problem, solution)
         self.failures += 1
-        return Command(self.fallback.torques(self.state), None, False, problem, solution)
+        return QpStep(self.fallback.torques(self.state), None, False, problem, solution)
 
 
 def _by_name(items: Sequence, kind: str) -> dict:

@@ -7,9 +7,7 @@ from dataclasses import dataclass, field, fields
 
 from locoman.control.platform_law import Gains
 from locoman.control.qp.tasks.task import check_weight
-from locoman.control.smoothing import SmoothingSettings
 from locoman.errors import ParameterError
-from locoman.sim.simulation import SimulationSettings
 
 from .solvers import check_solver
 
@@ -47,21 +45,9 @@ def _positive(name: str, value: float | None, allow_none: bool = False) -> None:
 
 @dataclass(frozen=True)
 class QpSettings:
-    """Parameters of a whole-body QP run; the platform's part follows section 5."""
+    """The whole-body QP's own parameters (the platform's outer loop and the estimator are
+    shared with the paper's controller: :mod:`locoman.control.settings`)."""
 
-    period: float = 0.01
-    """Control period T [s]."""
-    substeps: int = 2
-    """RK4 steps of the plant per control period (5 ms each: against 16 steps the final state
-    of the Panda's curve run differs by < 1e-11, docs/qp.md)."""
-    delay: int = 5
-    """Measurement delay of the guided point for the platform's y_d [samples]."""
-    smoothing: SmoothingSettings = field(default_factory=SmoothingSettings)
-    """Sliding polynomial fit of the late measurements (section 4)."""
-    smoothing_enabled: bool = True
-    """False: the platform's y_d is the operator path itself, exactly differentiated."""
-    gains: Gains = field(default_factory=Gains)
-    """The paper's outer-loop gains for P_r (omega_n = 2, zeta = 1.2)."""
     end_effector_gains: Gains = field(default_factory=lambda: Gains(20.0, 1.0))
     """PD of the end-effector task."""
     posture_gains: Gains = field(default_factory=lambda: Gains(1.0, 1.0))
@@ -95,13 +81,6 @@ class QpSettings:
     """Deceleration rate of the safe stop [1/s]."""
 
     def __post_init__(self) -> None:
-        _positive("period", self.period)
-        if not (isinstance(self.substeps, int) and self.substeps >= 1):
-            raise ParameterError(
-                f"QpSettings.substeps must be an integer >= 1, got {self.substeps!r}"
-            )
-        if not (isinstance(self.delay, int) and self.delay >= 0):
-            raise ParameterError(f"QpSettings.delay must be an integer >= 0, got {self.delay!r}")
         for name in ("manipulability_gain", "manipulability_damping", "yaw_damping"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0.0):
@@ -119,14 +98,3 @@ class QpSettings:
                 f"QpSettings.position_margin must be >= 0 rad, got {self.position_margin!r}"
             )
         check_solver(self.solver)
-
-    def paper_settings(self) -> SimulationSettings:
-        """Return the settings of the paper's controller that supplies P_r's v."""
-        return SimulationSettings(
-            period=self.period,
-            substeps=self.substeps,
-            delay=self.delay,
-            smoothing=self.smoothing,
-            gains=self.gains,
-            smoothing_enabled=self.smoothing_enabled,
-        )

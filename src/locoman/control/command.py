@@ -1,0 +1,43 @@
+"""What a controller returns each period, and the protocol every controller follows."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Protocol, runtime_checkable
+
+import numpy as np
+
+from locoman.control.signals import OperatorAction, SensorReading
+
+
+@dataclass(frozen=True)
+class Command:
+    """One control period's output.
+
+    ``torques`` are for every actuated joint: right wheel, left wheel, then the arm joints
+    in the robot's order [N m, or N for a prismatic joint].  ``diagnostics`` are named
+    values the recorder keeps (see :data:`locoman.sim.record.SCHEMA`).
+    """
+
+    torques: np.ndarray
+    diagnostics: dict = field(default_factory=dict)
+
+
+@runtime_checkable
+class Controller(Protocol):
+    """A controller: it sees measurements only, never the plant's state."""
+
+    name: str
+
+    def reset(self, pose: np.ndarray) -> None:
+        """Start from a known platform pose (x_c, y_c, phi) [m, rad]: the initial localization."""
+
+    def step(self, t: float, reading: SensorReading, operator: OperatorAction) -> Command:
+        """Return the command for time ``t`` [s] from the sensors' ``reading``.
+
+        ``operator`` is what the operator's input device reports (the hand's target);
+        a controller that must not know the operator's path ignores it.
+        """
+
+    def fault_counts(self) -> dict[str, int]:
+        """Return how many samples each measurement fault touched (e.g. dropped samples)."""

@@ -1,0 +1,64 @@
+"""Where the operator is guiding the hand: late, smoothed measurements (section 4).
+
+Each period the controller's odometry pose and the arm's joint readings go down the
+measurement link (delay, and the link's faults: drops, noise); what comes out is turned
+into the guided point's world position by forward kinematics on the controller's own
+model and pushed into the sliding polynomial fit, which returns ``y_d`` and its first two
+derivatives.  Both controllers use it: the paper's law for the platform, the whole-body
+QP for its platform task.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+
+from locoman.model.robot import MobileManipulator
+
+from .measurement import MeasurementFaults, Sensor
+from .settings import EstimatorSettings
+from .signals import OperatorAction
+from .smoothing import SlidingPolynomialFit, SmoothingSettings
+
+
+class HandEstimator:
+    """Delay line + forward kinematics of the measured guided point + sliding fit.
+
+    :param robot: the controller's model of the robot.
+    :param settings: delay and smoothing.
+    :param period: the control period [s].
+    :param link_faults: the measurement link's faults (drops, noise).
+    """
+
+    def __init__(
+        self,
+        robot: MobileManipulator,
+        settings: EstimatorSettings,
+        period: float,
+        link_faults: MeasurementFaults | None = None,
+    ) -> None:
+        self.robot, self.settings = robot, settings
+        self.model, self.data = robot.model, robot.model.createData()
+        self.frame_id = robot.guided_frame_id
+        smooth = SmoothingSettings(settings.smoothing.window, settings.smoothing.degree, period)
+        self.fit = SlidingPolynomialFit(smooth, dim=2)
+        self.link = Sensor(settings.delay, link_faults)
+        self.measured = np.zeros(robot.model.nv)
+        self._pose_and_arm = np.concatenate([[0, 1, 2], robot.arm_v]).astype(int)
+        self.hand_estimate = np.zeros(2)
+
+    def update(
+        self, t: float, pose: np.ndarray, arm: np.ndarray, operator: OperatorAction
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Return (y_d, dy_d/dt, d2y_d/dt2) [m, m/s, m/s^2] after the readings at ``t``."""
+        delivered = self.link.sample(t, np.concatenate([pose, arm]))
+        if delivered is not None:
+            self.measured[self._pose_and_arm] = delivered
+            q = self.robot.coordinates.to_configuration(self.measured)
+            pin.framesForwardKinematics(self.model, self.data, q)
+            self.hand_estimate = self.data.oMf[self.frame_id].translation[:2].copy()
+        if not self.settings.smoothing_enabled:
+            p, v, a = operator.targets()
+            return p[:2], v[:2], a[:2]
+        self.fit.push(self.hand_estimate)
+        return self.fit.estimate()

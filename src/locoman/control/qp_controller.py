@@ -1,0 +1,141 @@
+"""The whole-body QP as a controller: the estimator and outer loop of the paper, then the QP.
+
+Each period the estimator turns the late, smoothed readings into ``y_d``; the paper's outer
+loop gives P_r's ``v``, the ``platform`` task's target; the operator's input device gives
+the ``end_effector`` task's target; the QP (:mod:`locoman.control.qp`) returns the torques of
+both wheels and every arm joint, or the safe stop, counted, if it fails.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from locoman.errors import ParameterError, SolverError
+from locoman.model.reference import ReferencePoint
+from locoman.model.robot import MobileManipulator
+
+from .command import Command
+from .estimator import HandEstimator
+from .measurement import MeasurementFaults
+from .odometry import make_odometry
+from .platform_law import OuterLoop, ReferenceOutput
+from .qp.builder import build_controller
+from .qp.settings import QpSettings
+from .settings import ControllerSettings, EstimatorSettings
+from .signals import OperatorAction, SensorReading
+
+
+class QpController:
+    """The paper's estimator and outer loop feeding the whole-body QP.
+
+    :param robot: the controller's model of the robot.
+    :param reference: P_r and the preferred configuration.
+    :param settings: outer-loop gains and the QP's own settings.
+    :param estimator: delay, smoothing and odometry.
+    :param period: the control period [s].
+    :param link_faults: faults of the measurement link (drops, noise).
+    """
+
+    name = "qp"
+
+    def __init__(
+        self,
+        robot: MobileManipulator,
+        reference: ReferencePoint,
+        settings: ControllerSettings,
+        estimator: EstimatorSettings,
+        period: float,
+        link_faults: MeasurementFaults | None = None,
+    ) -> None:
+        check_start(robot, reference, settings.qp, period)
+        self.robot = robot
+        self.qp = build_controller(robot, reference, settings.qp, period)
+        self.estimator = HandEstimator(robot, estimator, period, link_faults)
+        self.odometry = make_odometry(estimator.odometry, robot.constraints)
+        self.output = ReferenceOutput(
+            robot.model,
+            robot.constraints.null_space_basis(None)[:, :2],
+            reference.position_platform,
+        )
+        self.outer_loop = OuterLoop(settings.gains)
+        self._platform = self.qp.task("platform")
+        self._end_effector = self.qp.task("end_effector")
+        self._S = self.qp.state.S
+        self._theta = np.zeros(robot.model.nv)
+        self._wheels = robot.constraints.wheel_v
+        self._arm = robot.arm_v
+
+    def reset(self, pose: np.ndarray, reading: SensorReading | None = None) -> None:
+        """Start the odometry at ``pose`` (x_c, y_c, phi) [m, rad]."""
+        self.odometry.reset(pose, reading)
+
+    def step(self, t: float, reading: SensorReading, operator: OperatorAction) -> Command:
+        """Return the QP's torques (or the safe stop's) for the readings at ``t`` [s]."""
+        pose = self.odometry.update(reading)
+        theta = self._theta
+        theta[:3] = pose
+        theta[self._wheels] = reading.wheel_angles
+        theta[self._arm] = reading.arm_positions
+        q = self.robot.coordinates.to_configuration(theta)
+        nu = np.concatenate([reading.wheel_rates, reading.arm_rates])
+        y_d, yd_d, ydd_d = self.estimator.update(t, pose, reading.arm_positions, operator)
+        output = self.output.state(q, nu)
+        outer = np.array(self.outer_loop.acceleration(output, y_d, yd_d, ydd_d))
+        self._platform.set_target(outer)
+        self._end_effector.set_target(*operator.targets())
+        command = self.qp.step(q, self._S @ nu)
+        state = self.qp.state
+        residual = (
+            state.constraint_residual(state.S @ command.acceleration) if command.found else 0.0
+        )
+        return Command(
+            command.torques,
+            {
+                "reference_desired": y_d,
+                "outer": outer,
+                "reference_estimate": np.array(output[:2]),
+                "qp_failed": 0.0 if command.found else 1.0,
+                "constraint_residual": residual,
+            },
+        )
+
+    def fault_counts(self) -> dict[str, int]:
+        """Return {"dropped_measurements": n} for the samples the link lost."""
+        return {"dropped_measurements": self.estimator.link.dropped}
+
+
+def check_start(
+    robot: MobileManipulator, reference: ReferencePoint, settings: QpSettings, period: float
+) -> None:
+    """Raise before any work if the limits make the QP infeasible at the initial state.
+
+    The arm starts at rest at its preferred configuration: each joint must lie inside its
+    position limits by the QP's margin, and the first QP (at rest) must have a solution.
+    """
+    lower, upper = robot.arm_limits()
+    margin = settings.position_margin
+    for name, value, lo, hi in zip(
+        robot.arm_joints, reference.arm_configuration, lower, upper, strict=True
+    ):
+        if not (lo + margin <= value <= hi - margin):
+            raise ParameterError(
+                f"joint '{name}' starts at {np.degrees(value):.2f} deg, outside its limits "
+                f"[{np.degrees(lo):.2f}, {np.degrees(hi):.2f}] deg less the QP's margin "
+                f"{np.degrees(margin):.2f} deg: the QP is infeasible at the start; widen the "
+                "limits or start the arm inside them"
+            )
+    trial = build_controller(robot, reference, settings, period)
+    theta = np.zeros(robot.model.nv)
+    theta[robot.arm_v] = reference.arm_configuration
+    q = robot.coordinates.to_configuration(theta)
+    at_rest = np.zeros(3)
+    trial.task("platform").set_target(np.zeros(2))
+    trial.task("end_effector").set_target(
+        robot.frame_placement(q, robot.ee_frame_id).translation.copy(), at_rest, at_rest
+    )
+    command = trial.step(q, np.zeros(robot.model.nv))
+    if not command.found:
+        raise SolverError(
+            f"the QP has no solution at the start (solver {settings.solver}): the limits "
+            "cannot all hold with the robot at rest; check the torque and joint limits"
+        )

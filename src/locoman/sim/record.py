@@ -1,0 +1,213 @@
+"""What a run records: one schema, declared once, read by the recorders, CSV, metrics, figures.
+
+Every control period the loop hands the recorder one *sample*: a dict with a value per
+:class:`Channel` of :data:`SCHEMA` (SI units, radians).  :class:`ArrayRecorder` keeps every
+sample (a :class:`SimulationResult`); :class:`SummaryRecorder` keeps running extremes only,
+so memory stays flat however long the run.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from locoman.model.reference import ReferencePoint
+
+ARM = "arm"
+"""Marks a channel with one column per arm joint."""
+
+
+@dataclass(frozen=True)
+class Channel:
+    """One recorded quantity: its name, its columns, its unit and what it is."""
+
+    name: str
+    columns: tuple[str, ...] | str
+    """Column labels, or :data:`ARM` for one column per arm joint."""
+    unit: str
+    """SI unit ("-" for none); for arm channels, the unit of a revolute joint."""
+    description: str
+    prismatic_unit: str = ""
+    """For arm channels: the unit of a prismatic joint's column."""
+
+    def labels(self, arm_units: tuple[bool, ...]) -> list[tuple[str, str]]:
+        """Return [(label, unit)] for the CSV; ``arm_units[j]`` is True for a prismatic joint."""
+        if self.columns != ARM:
+            return [(c, self.unit) for c in self.columns]
+        return [
+            (f"{self.name}{j + 1}", self.prismatic_unit if prismatic else self.unit)
+            for j, prismatic in enumerate(arm_units)
+        ]
+
+
+SCHEMA: tuple[Channel, ...] = (
+    Channel("platform", ("x_c", "y_c", "phi", "theta_r", "theta_l"), "",
+            "x_c, y_c [m], phi, theta_r, theta_l [rad]: world frame, unwrapped"),
+    Channel("wheel_rates", ("nu_r", "nu_l"), "rad/s", "the wheel rates nu"),
+    Channel("arm", ARM, "rad", "arm joints", "m"),
+    Channel("arm_rates", ARM, "rad/s", "arm joint rates", "m/s"),
+    Channel("hand", ("hand_x", "hand_y", "hand_z"), "m", "the operator's hand"),
+    Channel("arm_tip", ("tip_x", "tip_y", "tip_z"), "m",
+            "the point the operator guides (paper) or the end effector (QP)"),
+    Channel("reference_desired", ("y_d_x", "y_d_y"), "m", "y_d from the late, smoothed readings"),
+    Channel("reference_actual", ("p_r_x", "p_r_y"), "m", "the true reference point P_r"),
+    Channel("axle_midpoint", ("p_o_x", "p_o_y"), "m", "P_o in the world"),
+    Channel("pose_estimate", ("odom_x", "odom_y", "odom_phi"), "",
+            "the controller's odometry x_c, y_c [m], phi [rad]"),
+    Channel("forward_velocity", ("v_po",), "m/s", "velocity along the heading"),
+    Channel("manipulability", ("w",), "-", "w of the guided point"),
+    Channel("torques", ("tau_r", "tau_l"), "N m", "wheel torques applied"),
+    Channel("arm_torques", ARM, "N m", "arm joint torques applied", "N"),
+    Channel("outer", ("v_x", "v_y"), "m/s^2", "the outer loop's v"),
+    Channel("output_acceleration", ("ydd_x", "ydd_y"), "m/s^2", "the plant's d2y/dt2"),
+    Channel("constraint_violation", ("constraint_violation",), "m/s", "max |A v|"),
+    Channel("holonomic", ("holonomic",), "rad", "phi - c (theta_r - theta_l)"),
+    Channel("qp_failed", ("qp_failed",), "-", "1 where the QP failed (the safe stop acted)"),
+    Channel("constraint_residual", ("constraint_residual",), "m/s^2",
+            "|A q_ddot + A_dot q_dot| of the QP's solution"),
+)  # fmt: skip
+"""The record, in CSV column order."""
+
+CHANNELS = {c.name: c for c in SCHEMA}
+
+_UNIT_TOKENS = {"m": "m", "rad": "rad", "rad/s": "radps", "m/s": "mps", "m/s^2": "mps2",
+                "N m": "Nm", "N": "N", "-": "", "m/s^2 ": "mps2"}  # fmt: skip
+_PLATFORM_UNITS = {"x_c": "m", "y_c": "m", "phi": "rad", "theta_r": "rad", "theta_l": "rad",
+                   "odom_x": "m", "odom_y": "m", "odom_phi": "rad"}  # fmt: skip
+
+
+def prismatic_joints(robot) -> tuple[bool, ...]:
+    """Return, for each arm joint of ``robot``, whether it is prismatic."""
+    model = robot.model
+    return tuple(
+        model.joints[model.getJointId(n)].shortname().startswith("JointModelP")
+        and model.joints[model.getJointId(n)].shortname() != "JointModelPlanar"
+        for n in robot.arm_joints
+    )
+
+
+def csv_header(arm_prismatic: tuple[bool, ...]) -> list[str]:
+    """Return the ``timeseries.csv`` header: ``t_s`` then one ``label_unit`` per column."""
+    names = ["t_s"]
+    for channel in SCHEMA:
+        for label, unit in channel.labels(arm_prismatic):
+            token = _UNIT_TOKENS[unit or _PLATFORM_UNITS[label]]
+            names.append(f"{label}_{token}" if token else label)
+    return names
+
+
+@dataclass
+class SimulationResult:
+    """Time series of one run, one row per control period; channels as attributes."""
+
+    time: np.ndarray
+    series: dict[str, np.ndarray]
+    reference: ReferencePoint
+    w_max: float
+    wall_time_s: float = 0.0
+    info: dict = field(default_factory=dict)
+    faults: dict = field(default_factory=dict)
+    """Faults that acted: {name: {"samples": n, "duration_s": t}}."""
+    prismatic: tuple[bool, ...] = ()
+    """For each arm joint, whether it is prismatic (its columns are in m, not rad)."""
+
+    def header(self) -> list[str]:
+        """Return the ``timeseries.csv`` header of this result."""
+        return csv_header(self.prismatic or (False,) * self.series["arm"].shape[1])
+
+    def __getattr__(self, name: str) -> np.ndarray:
+        series = self.__dict__.get("series")
+        if series is not None and name in series:
+            return series[name]
+        raise AttributeError(f"SimulationResult has no attribute or channel '{name}'")
+
+    def table(self) -> np.ndarray:
+        """Return the (k, m) table of ``timeseries.csv`` (columns as :func:`csv_header`)."""
+        k = len(self.time)
+        return np.column_stack([self.time, *(self.series[c.name].reshape(k, -1) for c in SCHEMA)])
+
+    def coordinates(self, robot) -> np.ndarray:
+        """Return the robot's generalized coordinates at every sample, shape (k, nv)."""
+        theta = np.zeros((len(self.time), robot.model.nv))
+        theta[:, :3] = self.platform[:, :3]
+        theta[:, robot.constraints.wheel_v] = self.platform[:, 3:]
+        theta[:, robot.arm_v] = self.arm
+        return theta
+
+    def configurations(self, robot) -> np.ndarray:
+        """Return the robot's Pinocchio configurations at every sample, shape (k, nq)."""
+        return np.array([robot.coordinates.to_configuration(t) for t in self.coordinates(robot)])
+
+
+class ArrayRecorder:
+    """Keeps every sample in preallocated arrays."""
+
+    def __init__(self, steps: int) -> None:
+        self.steps = steps
+        self.arrays: dict[str, np.ndarray] | None = None
+
+    def record(self, k: int, sample: dict) -> None:
+        """Store sample ``k``."""
+        if self.arrays is None:
+            self.arrays = {
+                c.name: np.zeros((self.steps,) + np.shape(sample[c.name])) for c in SCHEMA
+            }
+        for name, array in self.arrays.items():
+            array[k] = sample[name]
+
+
+@dataclass
+class RunSummary:
+    """Running extremes of a run, without its time series."""
+
+    samples: int = 0
+    max_constraint_violation: float = 0.0
+    holonomic_drift_rad: float = 0.0
+    max_tracking_error_m: float = 0.0
+    """Largest |P_r - hand| in the plane [m] (the paper mode's tracking error)."""
+    max_end_effector_error_m: float = 0.0
+    """Largest |arm tip - hand| [m] (the QP mode's tracking error; IK residual in paper mode)."""
+    min_manipulability: float = math.inf
+    qp_failures: int = 0
+    max_constraint_residual: float = 0.0
+    finite: bool = True
+    first_nonfinite_sample: int | None = None
+    last: dict | None = field(default=None, repr=False)
+    faults: dict = field(default_factory=dict)
+    wall_time_s: float = 0.0
+    info: dict = field(default_factory=dict)
+
+
+class SummaryRecorder:
+    """Keeps running extremes only: memory does not grow with the run's length."""
+
+    def __init__(self, steps: int) -> None:
+        self.summary = RunSummary()
+        self._holonomic0: float | None = None
+
+    def record(self, k: int, sample: dict) -> None:
+        """Fold sample ``k`` into the running extremes."""
+        s = self.summary
+        s.samples += 1
+        s.last = sample
+        finite = all(bool(np.all(np.isfinite(v))) for v in sample.values())
+        if not finite and s.finite:
+            s.finite, s.first_nonfinite_sample = False, k
+        holonomic = float(sample["holonomic"])
+        if self._holonomic0 is None:
+            self._holonomic0 = holonomic
+        s.max_constraint_violation = max(
+            s.max_constraint_violation, float(sample["constraint_violation"])
+        )
+        s.holonomic_drift_rad = max(s.holonomic_drift_rad, abs(holonomic - self._holonomic0))
+        error = float(np.hypot(*(sample["reference_actual"] - sample["hand"][:2])))
+        s.max_tracking_error_m = max(s.max_tracking_error_m, error)
+        tip_error = float(np.linalg.norm(sample["arm_tip"] - sample["hand"]))
+        s.max_end_effector_error_m = max(s.max_end_effector_error_m, tip_error)
+        s.min_manipulability = min(s.min_manipulability, float(sample["manipulability"]))
+        s.qp_failures += int(sample["qp_failed"])
+        s.max_constraint_residual = max(
+            s.max_constraint_residual, float(sample["constraint_residual"])
+        )

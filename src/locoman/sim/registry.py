@@ -1,0 +1,99 @@
+"""The plants and controllers a scenario can name: one factory each, registered by name.
+
+A new plant or controller is one new module plus one :func:`register_plant` or
+:func:`register_controller` call (see ``docs/architecture.md``).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+from locoman.control.command import Controller
+from locoman.control.paper_controller import PaperController
+from locoman.control.qp_controller import QpController
+from locoman.errors import ParameterError
+from locoman.model.reference import ReferencePoint
+from locoman.model.robot import MobileManipulator
+
+from .full_plant import FullPlant
+from .plant import Plant
+from .reduced_plant import ReducedPlant
+
+PlantFactory = Callable[[object, MobileManipulator, ReferencePoint], Plant]
+ControllerFactory = Callable[[object, MobileManipulator, ReferencePoint], Controller]
+
+PLANTS: dict[str, PlantFactory] = {}
+"""name -> factory(scenario, robot, reference) returning a plant."""
+CONTROLLERS: dict[str, ControllerFactory] = {}
+"""name -> factory(scenario, robot, reference) returning a controller."""
+COMPATIBLE: dict[str, set[str]] = {}
+"""plant name -> the controllers it can run with (a plant that moves the arm kinematically
+cannot take a controller that drives the arm's joints)."""
+
+
+def register_plant(name: str, factory: PlantFactory, controllers: set[str]) -> None:
+    """Make plant ``name`` available to scenarios, with the controllers it can run."""
+    PLANTS[name] = factory
+    COMPATIBLE[name] = set(controllers)
+
+
+def register_controller(name: str, factory: ControllerFactory) -> None:
+    """Make controller ``name`` available to scenarios."""
+    CONTROLLERS[name] = factory
+
+
+def _check(scenario) -> None:
+    plant, controller = scenario.plant.kind, scenario.controller.kind
+    if plant not in PLANTS:
+        raise ParameterError(f"unknown plant {plant!r}; the plants are: {', '.join(PLANTS)}")
+    if controller not in CONTROLLERS:
+        raise ParameterError(
+            f"unknown controller {controller!r}; the controllers are: {', '.join(CONTROLLERS)}"
+        )
+    if controller not in COMPATIBLE[plant]:
+        fits = sorted(p for p, c in COMPATIBLE.items() if controller in c)
+        raise ParameterError(
+            f"the {controller} controller cannot run on the {plant} plant; "
+            f"use the {' or '.join(fits)} plant"
+        )
+
+
+def make_plant(scenario, robot: MobileManipulator, reference: ReferencePoint) -> Plant:
+    """Return the plant the scenario names."""
+    _check(scenario)
+    return PLANTS[scenario.plant.kind](scenario, robot, reference)
+
+
+def make_controller(scenario, robot: MobileManipulator, reference: ReferencePoint) -> Controller:
+    """Return the controller the scenario names."""
+    _check(scenario)
+    return CONTROLLERS[scenario.controller.kind](scenario, robot, reference)
+
+
+def _reduced(scenario, robot, reference) -> Plant:
+    p = scenario.plant
+    return ReducedPlant(robot, reference.arm_configuration, p.substeps, p.mass_scale)
+
+
+def _full(scenario, robot, reference) -> Plant:
+    return FullPlant(robot, scenario.plant.substeps, scenario.plant.mass_scale)
+
+
+def _paper(scenario, robot, reference) -> Controller:
+    return PaperController(
+        robot, reference, scenario.controller, scenario.estimator, scenario.loop.period,
+        scenario.faults.link,
+    )  # fmt: skip
+
+
+def _qp(scenario, robot, reference) -> Controller:
+    return QpController(
+        robot, reference, scenario.controller, scenario.estimator, scenario.loop.period,
+        scenario.faults.link,
+    )  # fmt: skip
+
+
+register_plant("reduced", _reduced, {"paper"})
+register_plant("full", _full, {"qp"})
+register_controller("paper", _paper)
+register_controller("qp", _qp)

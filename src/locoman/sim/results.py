@@ -1,0 +1,101 @@
+"""Run a built scenario and turn its record into the result: series, info, faults."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from locoman.control.qp.builder import actuator_effort
+
+from .diagnostics import limit_excess
+from .loop import run_loop
+from .record import (
+    ArrayRecorder,
+    RunSummary,
+    SimulationResult,
+    SummaryRecorder,
+    prismatic_joints,
+)
+
+
+def finish(parts, summary_only: bool, progress) -> SimulationResult | RunSummary:
+    """Return the record of running ``parts`` (a :class:`locoman.sim.scenario.Parts`)."""
+    loop, scenario, robot = parts.loop, parts.scenario, parts.robot
+    qp = scenario.controller.qp
+    effort = actuator_effort(robot, qp)
+    speed_limit = qp.wheel_speed_limit if scenario.controller.kind == "qp" else None
+    recorder = (
+        _LimitedSummary(loop.steps, robot, effort, speed_limit)
+        if summary_only
+        else ArrayRecorder(loop.steps)
+    )
+    wall = run_loop(loop, parts.initial, recorder, progress)
+    info = _info(parts)
+    if summary_only:
+        summary = recorder.summary
+        info["qp_failures"] = summary.qp_failures
+        info["max_limit_violation"] = recorder.worst_limit
+        info["max_constraint_residual"] = summary.max_constraint_residual
+        summary.wall_time_s, summary.info = wall, info
+        summary.faults = _faults(loop.log, summary.qp_failures, loop.period)
+        return summary
+    series = recorder.arrays
+    time = np.arange(loop.steps) * loop.period
+    failed = series["qp_failed"] > 0.5
+    info["qp_failures"] = int(failed.sum())
+    info["qp_failure_times"] = time[failed].tolist()
+    info["max_constraint_residual"] = float(series["constraint_residual"].max())
+    torques = np.column_stack([series["torques"], series["arm_torques"]])
+    info["max_limit_violation"] = limit_excess(
+        robot, series["arm"], series["arm_rates"], series["wheel_rates"], torques, effort,
+        speed_limit,
+    )  # fmt: skip
+    return SimulationResult(
+        time=time,
+        series=series,
+        reference=parts.reference,
+        w_max=parts.reference.manipulability,
+        wall_time_s=wall,
+        info=info,
+        faults=_faults(loop.log, info["qp_failures"], loop.period),
+        prismatic=prismatic_joints(robot),
+    )
+
+
+def _info(parts) -> dict:
+    s = parts.scenario
+    info = {
+        "controller": s.controller.kind, "plant": s.plant.kind, "arm": parts.robot.arm_name,
+        "delay": s.estimator.delay, "period": s.loop.period, "substeps": s.plant.substeps,
+        "odometry": s.estimator.odometry,
+        "dropped": parts.loop.controller.fault_counts().get("dropped_measurements", 0),
+    }  # fmt: skip
+    if s.controller.kind == "qp":
+        qp = parts.loop.controller.qp
+        info.update(solver=s.controller.qp.solver, native=s.controller.qp.native)
+        info["weights"] = qp.weights()
+    return info
+
+
+def _faults(log, qp_failures: int, period: float) -> dict:
+    faults = log.as_dict()
+    if qp_failures:
+        faults["qp_failures"] = {"samples": qp_failures, "duration_s": qp_failures * period}
+    return faults
+
+
+class _LimitedSummary(SummaryRecorder):
+    """The summary recorder, also folding the largest excess over any limit."""
+
+    def __init__(self, steps: int, robot, effort, speed_limit) -> None:
+        super().__init__(steps)
+        self.robot, self.effort, self.speed_limit = robot, effort, speed_limit
+        self.worst_limit = 0.0
+
+    def record(self, k: int, sample: dict) -> None:
+        super().record(k, sample)
+        torques = np.concatenate([sample["torques"], sample["arm_torques"]])
+        excess = limit_excess(
+            self.robot, sample["arm"], sample["arm_rates"], sample["wheel_rates"], torques,
+            self.effort, self.speed_limit,
+        )  # fmt: skip
+        self.worst_limit = max(self.worst_limit, excess)

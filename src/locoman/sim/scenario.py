@@ -1,0 +1,190 @@
+"""A run as a value: :class:`Scenario` (frozen, validated), built into parts and run.
+
+The CLI, the notebooks, the controller comparison and the sweeps all build a
+:class:`Scenario`; variants are ``dataclasses.replace``.  :func:`run` loads the robot,
+finds the reference point, makes the path, the plant, the controller and the operator
+(each from its registry), wires them into the one loop and returns the record.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from locoman.control.measurement import MeasurementFaults
+from locoman.control.settings import ControllerSettings, EstimatorSettings
+from locoman.errors import ParameterError
+from locoman.model.reference import ReferencePoint, arm_configuration, reference_point
+from locoman.model.robot import MobileManipulator, load_robot
+
+from .diagnostics import Diagnostics
+from .faults import Actuators, FaultLog, FaultySensors, HandJerk, PlatformFaults
+from .loop import Loop
+from .operator import PathOperator
+from .paths import OperatorPath, make_path
+from .registry import make_controller, make_plant
+from .results import finish
+
+
+@dataclass(frozen=True)
+class LoopSettings:
+    """The loop's clock."""
+
+    period: float = 0.01
+    """Control period T [s] (section 5)."""
+
+    def __post_init__(self) -> None:
+        if not (isinstance(self.period, (int, float)) and math.isfinite(self.period)):
+            raise ParameterError(f"control period must be > 0 s, got {self.period!r}")
+        if self.period <= 0.0:
+            raise ParameterError(f"control period must be > 0 s, got {self.period!r}")
+
+
+@dataclass(frozen=True)
+class PlantSettings:
+    """Which plant runs, with its parameters."""
+
+    kind: str = "reduced"
+    """reduced: the paper's platform dynamics with the passive arm; full: platform + arm
+    under their full constrained dynamics (see :data:`locoman.sim.registry.PLANTS`)."""
+    substeps: int = 2
+    """Integrator steps per control period (RK4, 5 ms each by default)."""
+    mass_scale: float = 1.0
+    """Factor on the platform body's mass and inertia in the plant only: a model error."""
+
+    def __post_init__(self) -> None:
+        if not (isinstance(self.substeps, int) and self.substeps >= 1):
+            raise ParameterError(f"substeps must be an integer >= 1, got {self.substeps!r}")
+        if not (math.isfinite(self.mass_scale) and self.mass_scale > 0.0):
+            raise ParameterError(f"mass_scale must be a finite number > 0, got {self.mass_scale!r}")
+
+
+@dataclass(frozen=True)
+class FaultSettings:
+    """Faults a run is put through (the defaults inject none); logged in ``metrics.json``."""
+
+    link: MeasurementFaults = field(default_factory=MeasurementFaults)
+    """The measurement link to the platform's controller: dropped samples, noise."""
+    platform: PlatformFaults = field(default_factory=PlatformFaults)
+    """Wheel-torque saturation and stale odometry."""
+    hand_jump: tuple[float, float, float] | None = None
+    """(time [s], dx [m], dy [m]): the operator's hand jumps at ``time``."""
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """One run: robot, path, controller, plant, estimator, faults (SI units)."""
+
+    arm: str = "planar2"
+    """An arm name (``locoman info``) or an arm URDF path, mounted on the LABMATE."""
+    ee: str | None = None
+    """End-effector frame (default: the arm's)."""
+    trajectory: str = "line"
+    """line, slant, curve, or the path of a CSV file (t, x, y[, z])."""
+    speed: float = 0.1
+    """Speed of the built-in paths [m/s]."""
+    duration: float | None = None
+    """Simulated time [s]; None: the path's (20 s for the built-in paths)."""
+    loop: LoopSettings = field(default_factory=LoopSettings)
+    estimator: EstimatorSettings = field(default_factory=EstimatorSettings)
+    controller: ControllerSettings = field(default_factory=ControllerSettings)
+    plant: PlantSettings = field(default_factory=PlantSettings)
+    faults: FaultSettings = field(default_factory=FaultSettings)
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.speed) and self.speed > 0.0):
+            raise ParameterError(f"speed must be a finite number > 0 m/s, got {self.speed!r}")
+        if self.duration is not None and not (math.isfinite(self.duration) and self.duration > 0.0):
+            raise ParameterError(f"duration must be > 0 s, got {self.duration!r}")
+
+    @property
+    def tip_frame(self) -> str:
+        """The frame the operator's path is for: the guided point (paper), the end effector."""
+        return "ee" if self.controller.kind == "qp" else "guided"
+
+
+@dataclass
+class Parts:
+    """A scenario built: the robot, its reference point, the path and the wired loop."""
+
+    scenario: Scenario
+    robot: MobileManipulator
+    reference: ReferencePoint
+    path: OperatorPath
+    loop: Loop
+    initial: np.ndarray
+
+
+def start_of_path(robot: MobileManipulator, reference: ReferencePoint, tip: str) -> np.ndarray:
+    """Return the world position of the path's frame with the platform at the origin, heading
+    +X, and the arm at its preferred configuration [m]."""
+    frame = robot.ee_frame_id if tip == "ee" else robot.guided_frame_id
+    q = arm_configuration(robot, reference.arm_configuration)
+    return robot.frame_placement(q, frame).translation.copy()
+
+
+def build(
+    scenario: Scenario,
+    *,
+    robot: MobileManipulator | None = None,
+    reference: ReferencePoint | None = None,
+    path: OperatorPath | None = None,
+) -> Parts:
+    """Return the scenario's parts, ready to run; every check happens here, before any work.
+
+    ``robot``, ``reference`` and ``path`` replace what the scenario names (a robot already
+    loaded, a custom path object).
+    """
+    robot = robot or load_robot(scenario.arm, ee=scenario.ee)
+    reference = reference or reference_point(robot)
+    period = scenario.loop.period
+    if path is None:
+        start = start_of_path(robot, reference, scenario.tip_frame)
+        path = make_path(scenario.trajectory, start, scenario.speed, scenario.duration or 20.0)
+    if scenario.faults.hand_jump is not None:
+        at, dx, dy = scenario.faults.hand_jump
+        path = HandJerk(path, at, np.array([dx, dy, 0.0]))
+    duration = path.duration if scenario.duration is None else scenario.duration
+    steps = int(round(duration / period)) + 1
+    plant = make_plant(scenario, robot, reference)
+    controller = make_controller(scenario, robot, reference)
+    log = FaultLog(period)
+    tip = robot.ee_frame_id if scenario.tip_frame == "ee" else robot.guided_frame_id
+    loop = Loop(
+        plant=plant,
+        controller=controller,
+        operator=PathOperator(path, period),
+        diagnostics=Diagnostics(robot, reference, tip),
+        sensors=FaultySensors(scenario.faults.platform, log),
+        actuators=Actuators(scenario.faults.platform, log),
+        log=log,
+        period=period,
+        steps=steps,
+    )
+    initial = np.zeros(robot.model.nv)
+    initial[robot.arm_v] = reference.arm_configuration
+    return Parts(scenario, robot, reference, path, loop, initial)
+
+
+def run(
+    scenario: Scenario | Parts,
+    *,
+    robot: MobileManipulator | None = None,
+    reference: ReferencePoint | None = None,
+    path: OperatorPath | None = None,
+    summary_only: bool = False,
+    progress: Callable[[float], None] | None = None,
+):
+    """Return the record of one run: a :class:`~locoman.sim.record.SimulationResult`, or with
+    ``summary_only`` a :class:`~locoman.sim.record.RunSummary` (flat memory, for soak runs).
+
+    The platform starts at rest at the origin heading +X with the arm at its preferred
+    configuration.
+    """
+    parts = scenario if isinstance(scenario, Parts) else build(
+        scenario, robot=robot, reference=reference, path=path
+    )  # fmt: skip
+    return finish(parts, summary_only, progress)
