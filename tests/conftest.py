@@ -81,6 +81,7 @@ def paper_scenario(
     mass_scale: float = 1.0,
 ):
     """Return a paper-law scenario (reduced plant) with the given settings."""
+    from locoman.control.measurement import MeasurementFaults
     from locoman.control.platform_law import Gains
     from locoman.control.settings import ControllerSettings, EstimatorSettings
     from locoman.sim.scenario import (
@@ -90,8 +91,6 @@ def paper_scenario(
         PlatformFaults,
         Scenario,
     )
-
-    from locoman.control.measurement import MeasurementFaults
 
     return Scenario(
         duration=duration,

@@ -17,8 +17,8 @@ from locoman import LABMATE
 from locoman.control.platform_law import Gains, LinearizingLaw
 from locoman.errors import SingularityError
 from locoman.model.constraints import WheelConstraints
-from locoman.paper.paper_model import PaperModel, lie_bracket
 from locoman.model.platform_dynamics import platform_dynamics_for
+from locoman.paper.paper_model import PaperModel, lie_bracket
 
 PAPER = PaperModel(LABMATE)
 

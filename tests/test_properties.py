@@ -15,9 +15,9 @@ from hypothesis import strategies as st
 from locoman import PlatformParameters
 from locoman.control.platform_law import LinearizingLaw
 from locoman.model.manipulability import Manipulability
+from locoman.model.platform_dynamics import platform_dynamics_for
 from locoman.model.robot import load_robot
 from locoman.paper.paper_model import PaperModel
-from locoman.model.platform_dynamics import platform_dynamics_for
 
 SETTINGS = settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 

@@ -3,7 +3,8 @@
 A meaningful comparison needs both on the same model.  The QP controls the full
 model (platform + arm); the law is computed here on the platform with the arm
 locked, as a rigid payload, at the arm's configuration
-(:func:`locoman.model.platform_dynamics.platform_dynamics_for` with a payload).  The QP holds the arm with the
+(:func:`locoman.model.platform_dynamics.platform_dynamics_for` with a payload).  The QP
+holds the arm with the
 equality nu_dot_arm = 0 (``hold_arm``) at a state with the arm at rest, so the
 wheel rows of its dynamics are the locked model's, the arm torques are the holding
 torques, and with the regularization off the platform task's two rows fix the two

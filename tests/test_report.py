@@ -12,9 +12,9 @@ import numpy as np
 import pytest
 from conftest import assert_close
 
-from locoman.outputs import figures, report
 from locoman.errors import LocomanError, OutputError, ParameterError
 from locoman.model.reference import ReferencePoint
+from locoman.outputs import figures, report
 from locoman.sim.record import SCHEMA, SimulationResult
 
 STEPS, PERIOD, W_MAX = 200, 0.05, 0.08
