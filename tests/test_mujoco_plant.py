@@ -11,7 +11,7 @@ import pinocchio as pin
 import pytest
 from conftest import assert_close, cached_robot, random_coordinates
 
-from locoman.errors import InstabilityError, ModelError, ParameterError
+from locoman.errors import SimulationError, ModelError, ParameterError
 from locoman.model.reference import reference_point
 from locoman.model.robot import load_robot_urdf
 from locoman.model.urdf_generation import urdf_path
@@ -19,9 +19,17 @@ from locoman.sim.mujoco_model import ContactSettings
 from locoman.sim.mujoco_plant import MujocoPlant
 from locoman.sim.operator_spring import OperatorSpring
 from locoman.sim.plant import OperatorAction, Plant
-from locoman.sim.whole_body_plant import locked_arm_dynamics
+from locoman.model.platform_dynamics import platform_dynamics_for
 
 PERIOD = 0.01
+
+
+def _action(hand: np.ndarray, velocity=None, acceleration=None) -> OperatorAction:
+    """Return the operator's action at t = 0: the hand, moving on with these derivatives."""
+    zero = np.zeros(3)
+    v = zero if velocity is None else velocity
+    a = zero if acceleration is None else acceleration
+    return OperatorAction(0.0, hand, lambda t: (hand, v, a))
 
 
 def velocity_map(plant: MujocoPlant, phi: float) -> np.ndarray:
@@ -102,7 +110,7 @@ def _open_loop(plant: MujocoPlant, torques=_wheel_torques, duration: float = 2.0
     plant.reset(theta)
     q = robot.coordinates.to_configuration(theta)
     gravity = pin.computeGeneralizedGravity(robot.model, robot.data, q)[robot.arm_v]
-    ideal = locked_arm_dynamics(robot, arm)
+    ideal = platform_dynamics_for(robot, arm)
     theta_p, nu = np.zeros(5), np.zeros(2)
     slip = []
     for k in range(int(round(duration / PERIOD))):
@@ -172,7 +180,7 @@ def test_operator_spring_is_the_generalized_force_j_transpose_f(rng):
     q = robot.coordinates.to_configuration(theta)
     point = robot.frame_placement(q, robot.guided_frame_id).translation
     offset, hand_velocity = np.array([0.05, -0.02, 0.03]), np.array([0.1, 0.2, -0.1])
-    plant.apply_operator(OperatorAction(0.0, point + offset, hand_velocity, np.zeros(3)))
+    plant.apply_operator(_action(point + offset, hand_velocity))
     mujoco.mj_forward(plant.model, plant.data)
     force = spring.stiffness * offset + spring.damping * hand_velocity
     assert_close(plant.operator_force(), force, 1e-9, "spring-damper force")
@@ -194,7 +202,7 @@ def test_operator_hand_moves_within_the_period():
     plant.reset(theta)
     point = plant.data.site_xpos[plant.mj.grip_site].copy()
     velocity, acceleration = np.array([0.2, -0.1, 0.0]), np.array([1.0, 0.0, 0.0])
-    plant.apply_operator(OperatorAction(0.0, point, velocity, acceleration))
+    plant.apply_operator(_action(point, velocity, acceleration))
     plant.step(np.zeros(2 + robot.n_arm), PERIOD)
     hand = point + velocity * PERIOD + 0.5 * acceleration * PERIOD**2
     hand_velocity = velocity + 0.5 * PERIOD * acceleration  # held over the period
@@ -217,8 +225,7 @@ def test_pulling_a_resting_arm_moves_it_towards_the_hand():
     plant.reset(theta)
     point = plant.data.xpos[plant.mj.guided_body].copy()
     hand = point + np.array([0.05, 0.0, 0.0])
-    zero = np.zeros(3)
-    plant.apply_operator(OperatorAction(0.0, hand, zero, zero))
+    plant.apply_operator(_action(hand))
     for _ in range(100):
         plant.step(np.zeros(2 + robot.n_arm), PERIOD)
     moved = plant.data.xpos[plant.mj.guided_body] - point
@@ -269,5 +276,5 @@ def test_unstable_run_stops_and_says_when():
     plant = MujocoPlant(cached_robot("planar2"), period=PERIOD)
     plant.reset(np.zeros(plant.robot.model.nv))
     plant.step(np.zeros(4), PERIOD)
-    with pytest.raises(InstabilityError, match=r"unstable between t = 0\.010 s and 0\.020 s"):
+    with pytest.raises(SimulationError, match=r"unstable between t = 0\.010 s and 0\.020 s"):
         plant.step(np.array([1e9, -1e9, 1e9, 1e9]), PERIOD)

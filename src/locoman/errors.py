@@ -48,5 +48,5 @@ class OutputError(LocomanError):
     """Results cannot be written where the user asked."""
 
 
-class InstabilityError(LocomanError):
-    """A simulation went unstable (non-finite state, physics-engine warnings); names the time."""
+class SimulationError(LocomanError):
+    """A run went unstable (non-finite state) or left the range where it makes physical sense."""

@@ -1,17 +1,18 @@
-r"""Dead-reckoned odometry: the platform's pose from its wheel encoders alone.
+r"""The controller's platform pose: an ideal pose sensor, or dead reckoning from the encoders.
 
-Between two encoder readings the wheels turn by :math:`\Delta\theta_r, \Delta\theta_l`.
-If they roll without slipping the heading is exact (eq. (25)),
+Dead reckoning integrates the wheel increments over each period with the midpoint rule:
 
 .. math::
-    \phi = \phi_0 + c\,[(\theta_r - \theta_{r0}) - (\theta_l - \theta_{l0})], \qquad c = r / 2b,
+    \Delta s = \tfrac{r}{2}(\Delta\theta_r + \Delta\theta_l), \quad
+    \Delta\phi = \tfrac{r}{2b}(\Delta\theta_r - \Delta\theta_l), \quad
+    P_o \mathrel{+}= \Delta s\,(\cos(\phi + \Delta\phi/2), \sin(\phi + \Delta\phi/2))
 
-and the axle midpoint P_o moves along the arc of length
-:math:`\Delta s = r(\Delta\theta_r + \Delta\theta_l)/2`, whose chord points along the
-mid-heading and has length :math:`\Delta s\,\mathrm{sinc}(\Delta\phi/2)`: exact for
-wheel rates constant over the interval.  The platform frame's origin is P_o minus the
-axle midpoint's offset in the platform frame.  A slipping wheel breaks the premise,
-so odometry drifts from the true pose as it does on hardware.
+at the axle midpoint P_o, then P_c = P_o - R(phi) p_o with p_o the axle midpoint in the
+platform frame.  The heading is exact on a rolling platform (eq. (25)).  The step
+along the mid-heading is the arc's chord, :math:`\Delta s\,\mathrm{sinc}(\Delta\phi/2)`,
+so the position is exact for wheel rates constant over the period; its error comes from
+the rates' change within one.  On a plant whose wheels slip,
+the estimate drifts from the true pose, as on hardware.
 """
 
 from __future__ import annotations
@@ -20,52 +21,74 @@ import math
 
 import numpy as np
 
+from locoman.errors import ParameterError
 from locoman.model.constraints import WheelConstraints
 
+from .signals import SensorReading
 
-class WheelOdometry:
-    """Integrates encoder angles into the pose (x_c, y_c, phi) of the platform frame.
 
-    :param constraints: the wheels' geometry (radius, half track, axle midpoint).
-    :param pose: the pose [m, m, rad] at the first reading.
-    :param wheel_angles: the encoders (theta_r, theta_l) [rad] at that pose.
+class IdealOdometry:
+    """Passes the pose sensor's reading through (the paper's setting)."""
+
+    def reset(self, pose: np.ndarray, reading: SensorReading | None = None) -> None:
+        """Nothing to initialize: the pose sensor is absolute."""
+
+    def update(self, reading: SensorReading) -> np.ndarray:
+        """Return (x_c, y_c, phi) [m, rad] from the reading's pose sensor."""
+        if reading.pose is None:
+            raise ParameterError(
+                "ideal odometry needs the plant's pose sensor, and this plant has none; "
+                "use odometry from the wheel encoders"
+            )
+        return reading.pose
+
+
+class EncoderOdometry:
+    """Dead-reckons the platform pose from the wheel encoder angles (module docstring).
+
+    :param constraints: the controller's model of the wheels (radius, track, axle midpoint).
     """
 
-    def __init__(
-        self, constraints: WheelConstraints, pose: np.ndarray, wheel_angles: np.ndarray
-    ) -> None:
+    def __init__(self, constraints: WheelConstraints) -> None:
         self.radius = constraints.radius
-        self.c = constraints.radius / (2.0 * constraints.half_track)
-        self.axle = np.asarray(constraints.axle_midpoint, dtype=float)[:2]
+        self.half_track = constraints.half_track
+        self.axle = [float(v) for v in constraints.axle_midpoint[:2]]
+        self._pose: list[float] | None = None
+        self._wheels: tuple[float, float] | None = None
+
+    def reset(self, pose: np.ndarray, reading: SensorReading | None = None) -> None:
+        """Start from the known ``pose`` (x_c, y_c, phi); encoders count from ``reading``."""
         x, y, phi = (float(v) for v in pose)
-        self._phi0 = phi
-        self._wheels0 = np.asarray(wheel_angles, dtype=float).copy()
-        self._wheels = self._wheels0.copy()
-        self._phi = phi
-        self._axle_point = np.array([x, y]) + self._rotate(phi, self.axle)
-
-    @staticmethod
-    def _rotate(phi: float, p: np.ndarray) -> np.ndarray:
+        ax, ay = self.axle
         c, s = math.cos(phi), math.sin(phi)
-        return np.array([c * p[0] - s * p[1], s * p[0] + c * p[1]])
+        self._pose = [x + c * ax - s * ay, y + s * ax + c * ay, phi]  # P_o and phi
+        self._wheels = None if reading is None else tuple(reading.wheel_angles.tolist())
 
-    @property
-    def pose(self) -> np.ndarray:
-        """Return the estimated (x_c, y_c, phi) [m, m, rad]."""
-        origin = self._axle_point - self._rotate(self._phi, self.axle)
-        return np.array([origin[0], origin[1], self._phi])
+    def update(self, reading: SensorReading) -> np.ndarray:
+        """Return the dead-reckoned (x_c, y_c, phi) [m, rad] after this reading."""
+        if self._pose is None:
+            raise ParameterError("encoder odometry must be reset with the start pose first")
+        right, left = reading.wheel_angles.tolist()
+        if self._wheels is not None:
+            dr, dl = right - self._wheels[0], left - self._wheels[1]
+            ds = 0.5 * self.radius * (dr + dl)
+            dphi = self.radius * (dr - dl) / (2.0 * self.half_track)
+            if dphi != 0.0:  # the chord of the arc: exact for rates constant over the period
+                ds *= math.sin(0.5 * dphi) / (0.5 * dphi)
+            xo, yo, phi = self._pose
+            mid = phi + 0.5 * dphi
+            self._pose = [xo + ds * math.cos(mid), yo + ds * math.sin(mid), phi + dphi]
+        self._wheels = (right, left)
+        xo, yo, phi = self._pose
+        ax, ay = self.axle
+        c, s = math.cos(phi), math.sin(phi)
+        return np.array((xo - c * ax + s * ay, yo - s * ax - c * ay, phi))
 
-    def update(self, wheel_angles: np.ndarray) -> np.ndarray:
-        """Return the pose after the encoders moved to ``wheel_angles`` (theta_r, theta_l)."""
-        wheels = np.asarray(wheel_angles, dtype=float)
-        turned = wheels - self._wheels
-        total = wheels - self._wheels0
-        phi = self._phi0 + self.c * (total[0] - total[1])
-        half = 0.5 * (phi - self._phi)
-        chord = 0.5 * self.radius * (turned[0] + turned[1])
-        if half != 0.0:
-            chord *= math.sin(half) / half
-        mid = self._phi + half
-        self._axle_point += chord * np.array([math.cos(mid), math.sin(mid)])
-        self._phi, self._wheels = phi, wheels.copy()
-        return self.pose
+
+def make_odometry(kind: str, constraints: WheelConstraints) -> IdealOdometry | EncoderOdometry:
+    """Return the odometry called ``kind`` (``ideal`` or ``encoders``)."""
+    if kind == "ideal":
+        return IdealOdometry()
+    if kind == "encoders":
+        return EncoderOdometry(constraints)
+    raise ParameterError(f"odometry must be 'ideal' or 'encoders', got {kind!r}")

@@ -24,7 +24,7 @@ import math
 import mujoco
 import numpy as np
 
-from locoman.errors import InstabilityError, ParameterError
+from locoman.errors import SimulationError, ParameterError
 from locoman.model.robot import MobileManipulator
 
 from .mujoco_model import ContactSettings, MujocoModel, build_mujoco_model
@@ -141,16 +141,17 @@ class MujocoPlant:
         """
         if self.operator != "pull":
             return
-        velocity = action.hand_velocity + (0.5 * self.period) * action.hand_acceleration
+        hand, hand_velocity, hand_acceleration = action.targets()
+        velocity = hand_velocity + (0.5 * self.period) * hand_acceleration
         lead = self.spring.damping / self.spring.stiffness
-        self.data.act[:] = action.hand + lead * velocity
+        self.data.act[:] = hand + lead * velocity
         self.data.ctrl[self._n :] = velocity
 
     def step(self, torques: np.ndarray, dt: float) -> None:
         """Advance by ``dt`` [s] with the wheel and arm ``torques`` [N m] held.
 
         :raises ParameterError: ``dt`` is not the control period, or bad torques.
-        :raises InstabilityError: the state went non-finite or MuJoCo warned.
+        :raises SimulationError: the state went non-finite or MuJoCo warned.
         """
         if abs(dt - self.period) > 1e-12 * self.period:
             raise ParameterError(f"the MuJoCo plant steps by its period {self.period} s, got {dt}")
@@ -179,7 +180,7 @@ class MujocoPlant:
             texts = "; ".join(_WARNINGS) or "MuJoCo warned"
             why = texts if warned else "the state is not finite"
             _WARNINGS.clear()
-            raise InstabilityError(
+            raise SimulationError(
                 f"the MuJoCo simulation went unstable between t = {start:.3f} s and "
                 f"{start + self.period:.3f} s ({why}); take a smaller physics step, smaller "
                 "gains or smaller torques"
@@ -231,6 +232,13 @@ class MujocoPlant:
         theta[self._wheel_v] = d.qpos[self.mj.wheel_qpos]
         theta[robot.arm_v] = d.qpos[self.mj.arm_qpos]
         dofs = self.mj.joint_dofs
+        velocity = np.zeros(robot.model.nv)  # Pinocchio's: planar part in the base frame
+        c, s = math.cos(theta[2]), math.sin(theta[2])
+        if not self.mj.held:
+            vx, vy = d.qvel[0], d.qvel[1]
+            velocity[:3] = (c * vx + s * vy, -s * vx + c * vy, d.qvel[5])
+        velocity[self._wheel_v] = d.qvel[dofs[:2]]
+        velocity[robot.arm_v] = d.qvel[dofs[2:]]
         slip = self.wheel_slip()
         tilt = math.acos(max(-1.0, min(1.0, d.xmat[self.mj.base_body, 8])))
         extras = {
@@ -242,9 +250,4 @@ class MujocoPlant:
             "base_height_m": float(d.xpos[self.mj.base_body, 2]),
             "base_tilt_rad": tilt,
         }
-        return PlantState(
-            theta=theta,
-            nu=d.qvel[dofs].copy(),
-            acceleration=d.qacc[dofs].copy(),
-            extras=extras,
-        )
+        return PlantState(theta=theta, nu=d.qvel[dofs].copy(), velocity=velocity, extras=extras)
