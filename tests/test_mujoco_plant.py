@@ -11,7 +11,8 @@ import pinocchio as pin
 import pytest
 from conftest import assert_close, cached_robot, random_coordinates
 
-from locoman.errors import SimulationError, ModelError, ParameterError
+from locoman.errors import ModelError, ParameterError, SimulationError
+from locoman.model.platform_dynamics import platform_dynamics_for
 from locoman.model.reference import reference_point
 from locoman.model.robot import load_robot_urdf
 from locoman.model.urdf_generation import urdf_path
@@ -19,7 +20,6 @@ from locoman.sim.mujoco_model import ContactSettings
 from locoman.sim.mujoco_plant import MujocoPlant
 from locoman.sim.operator_spring import OperatorSpring
 from locoman.sim.plant import OperatorAction, Plant
-from locoman.model.platform_dynamics import platform_dynamics_for
 
 PERIOD = 0.01
 

@@ -24,7 +24,7 @@ import math
 import mujoco
 import numpy as np
 
-from locoman.errors import SimulationError, ParameterError
+from locoman.errors import ParameterError, SimulationError
 from locoman.model.robot import MobileManipulator
 
 from .mujoco_model import ContactSettings, MujocoModel, build_mujoco_model
