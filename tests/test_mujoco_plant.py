@@ -230,7 +230,7 @@ def test_pulling_a_resting_arm_moves_it_towards_the_hand():
         plant.step(np.zeros(2 + robot.n_arm), PERIOD)
     moved = plant.data.xpos[plant.mj.guided_body] - point
     assert moved[0] > 0.02  # planar arm: gravity acts along its joint axes, no torque needed
-    assert plant.true_state().extras["operator_force_n"] < 0.05 * 500.0
+    assert np.linalg.norm(plant.true_state().extras["operator_force"]) < 0.05 * 500.0
 
 
 def _robot_without_right_wheel_cylinder(tmp_path):

@@ -70,6 +70,8 @@ def synthetic_result(steps: int = STEPS) -> SimulationResult:
         pose_estimate=platform[:, :3].copy(),
         qp_failed=np.zeros(steps),
         constraint_residual=np.zeros(steps),
+        operator_force=np.zeros((steps, 3)),
+        wheel_slip=np.zeros((steps, 4)),
     )
     assert set(series) == {c.name for c in SCHEMA}, "the synthetic run fills every channel"
     return SimulationResult(
@@ -112,6 +114,26 @@ def test_metrics_match_the_closed_forms():
     assert m["ee_tracking_error_max_m"] == 0.0
     assert m["sim_time_s"] == t[-1] and m["steps"] == STEPS and m["wall_time_s"] == 1.25
     assert m["info"] == {"delay": 5, "period": PERIOD, "arm": "planar2", "dropped": 3}
+
+
+def test_physics_metrics_match_the_closed_forms():
+    """|F| = 5 g(t) with g = 1 + 0.5 sin t; slip 0.01 sin t along, -0.02 t / t_end across;
+    odometry off by (3 mm, 4 mm) and -2 deg at the end."""
+    result = synthetic_result()
+    t = result.time
+    g = 1.0 + 0.5 * np.sin(t)
+    result.series["operator_force"] = np.column_stack([3.0 * g, -4.0 * g, np.zeros_like(t)])
+    slip = np.zeros((len(t), 4))
+    slip[:, 0], slip[:, 3] = 0.01 * np.sin(t), -0.02 * t / t[-1]
+    result.series["wheel_slip"] = slip
+    result.series["pose_estimate"][-1] += (0.003, 0.004, math.radians(-2.0))
+    m = report.metrics(result)
+    assert_close(m["operator_force_max_n"], 5.0 * g.max(), 1e-12, "max |F|")
+    assert_close(m["operator_force_rms_n"], 5.0 * math.sqrt(np.mean(g**2)), 1e-12, "rms |F|")
+    assert_close(m["wheel_slip_longitudinal_max_mps"], 0.01 * np.abs(np.sin(t)).max(), 1e-15, "")
+    assert_close(m["wheel_slip_lateral_max_mps"], 0.02, 1e-15, "lateral slip")
+    assert_close(m["odometry_error_final_m"], 0.005, 1e-15, "odometry position")
+    assert_close(m["odometry_heading_error_final_deg"], 2.0, 1e-12, "odometry heading")
 
 
 def test_metrics_are_plain_json_values():

@@ -95,6 +95,8 @@ def scenario_from_args(args: argparse.Namespace, arm: str, trajectory: str):
     from locoman.control.settings import ControllerSettings, EstimatorSettings
     from locoman.control.smoothing import SmoothingSettings
     from locoman.sim.faults import PlatformFaults
+    from locoman.sim.mujoco_model import ContactSettings
+    from locoman.sim.operator_spring import OperatorSpring
     from locoman.sim.scenario import FaultSettings, PlantSettings, Scenario
 
     kind = getattr(args, "controller", "paper")
@@ -117,8 +119,13 @@ def scenario_from_args(args: argparse.Namespace, arm: str, trajectory: str):
         ),
         controller=ControllerSettings(kind=kind, gains=Gains(args.omega_n, args.zeta), qp=qp),
         plant=PlantSettings(
-            kind=args.plant or ("full" if kind == "qp" else "reduced"),
+            kind=args.plant or ("full" if kind == "qp" or args.operator == "pull" else "reduced"),
             mass_scale=args.mass_scale,
+            operator=args.operator,
+            spring=OperatorSpring(args.operator_stiffness, args.operator_damping),
+            arm_damping=args.arm_damping,
+            contact=ContactSettings(friction=args.friction, timestep=args.physics_step),
+            platform_held=args.platform_held,
         ),
         faults=FaultSettings(
             link=MeasurementFaults(
@@ -241,9 +248,36 @@ def _add_run_options(parser: argparse.ArgumentParser) -> None:
         help="the controller's pose: the ideal pose sensor, or dead reckoning from the wheels",
     )  # fmt: skip
     parser.add_argument(
-        "--plant", choices=("reduced", "full"),
-        help="reduced: platform dynamics + passive arm (paper); full: platform + arm "
-        "(default: reduced for the paper controller, full for the QP)",
+        "--plant", choices=("reduced", "full", "mujoco"),
+        help="reduced: platform dynamics + passive arm (paper); full: platform + arm; "
+        "mujoco: platform + arm in MuJoCo, wheels and casters on a floor (default: reduced "
+        "for the paper controller with --operator path, full otherwise)",
+    )  # fmt: skip
+    physics = parser.add_argument_group("operator and contact physics (docs/physics.md)")
+    physics.add_argument(
+        "--operator", choices=("path", "pull"), default="path",
+        help="path: the hand is a target; pull: it drags the arm's end point through a "
+        "spring-damper, the arm compensating gravity only (full and mujoco plants)",
+    )  # fmt: skip
+    physics.add_argument(
+        "--operator-stiffness", type=float, default=500.0, help="the pull's stiffness [N/m]"
+    )
+    physics.add_argument(
+        "--operator-damping", type=float, default=20.0, help="the pull's damping [N s/m]"
+    )
+    physics.add_argument(
+        "--arm-damping", type=float, default=0.0, help="arm joint damping [N m s/rad]"
+    )
+    physics.add_argument(
+        "--friction", type=float, default=1.0, help="wheel-floor friction mu (mujoco plant)"
+    )
+    physics.add_argument(
+        "--physics-step", type=float, default=0.001,
+        help="MuJoCo's time step [s]; must divide the control period",
+    )  # fmt: skip
+    physics.add_argument(
+        "--platform-held", action="store_true",
+        help="fix the platform where it starts: a fixed-base arm (mujoco plant)",
     )  # fmt: skip
     parser.add_argument(
         "--mass-scale", type=float, default=1.0,

@@ -1,6 +1,7 @@
 """The paper's platform controller: estimator, outer loop, linearizing law (section 4).
 
-It drives the wheels only; the arm is the operator's (the arm's torques are zero).
+It drives the wheels only; the arm is the operator's: its torques are zero, or in the
+paper's free mode they compensate gravity only (:class:`GravityCompensation`).
 """
 
 from __future__ import annotations
@@ -13,6 +14,7 @@ from locoman.model.robot import MobileManipulator
 
 from .command import Command
 from .estimator import HandEstimator
+from .gravity_compensation import GravityCompensation
 from .measurement import MeasurementFaults
 from .odometry import make_odometry
 from .platform_law import LinearizingLaw
@@ -30,6 +32,7 @@ class PaperController:
     :param period: the control period [s].
     :param link_faults: faults of the measurement link (drops, noise).
     :param dynamics: the platform model of the law (default: :func:`platform_dynamics_for`).
+    :param free_arm: the arm's torques in the free mode (None: zero torques).
     """
 
     name = "paper"
@@ -43,6 +46,7 @@ class PaperController:
         period: float,
         link_faults: MeasurementFaults | None = None,
         dynamics: PlatformDynamics | None = None,
+        free_arm: GravityCompensation | None = None,
     ) -> None:
         self.robot = robot
         self.dynamics = dynamics or platform_dynamics_for(robot)
@@ -52,6 +56,7 @@ class PaperController:
         self._theta = np.zeros(5)
         self._wheels = list(self.dynamics.constraints.wheel_v)
         self._zeros = np.zeros(2 + robot.n_arm)
+        self.free_arm = free_arm
 
     def reset(self, pose: np.ndarray, reading: SensorReading | None = None) -> None:
         """Start the odometry at ``pose`` (x_c, y_c, phi) [m, rad]."""
@@ -69,9 +74,16 @@ class PaperController:
         )
         torques = self._zeros.copy()
         torques[:2] = out.torques
+        if self.free_arm is not None:
+            torques[2:] = self.free_arm.torques(reading.arm_positions, reading.arm_rates)
         return Command(
             torques,
-            {"reference_desired": y_d, "outer": out.outer, "reference_estimate": out.output},
+            {
+                "reference_desired": y_d,
+                "outer": out.outer,
+                "reference_estimate": out.output,
+                "pose_estimate": pose,
+            },
         )
 
     def fault_counts(self) -> dict[str, int]:

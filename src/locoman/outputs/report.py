@@ -114,6 +114,29 @@ def metrics(result: SimulationResult, settle_time: float = 5.0) -> dict:
         "faults": _plain(getattr(result, "faults", {})),
         "qp_failures": int(result.info.get("qp_failures", 0)),
         "max_limit_violation": float(result.info.get("max_limit_violation", 0.0)),
+        **physics_metrics(result),
+    }
+
+
+def physics_metrics(result: SimulationResult) -> dict:
+    """Return how hard the operator pulls, how much the wheels slip, how far odometry drifts.
+
+    ``operator_force_max_n`` / ``operator_force_rms_n``: magnitude of the pulling
+    operator's force (0 in path mode); ``wheel_slip_*_max_mps``: the largest slip speed of
+    either wheel at its contact, along and across its rolling direction (0 on a rolling
+    plant); ``odometry_error_final_m`` / ``odometry_heading_error_final_deg``: the
+    controller's pose estimate against the true pose at the end (0 with the ideal sensor).
+    """
+    force = np.linalg.norm(result.operator_force, axis=1)
+    slip = np.abs(result.wheel_slip)
+    pose, truth = result.pose_estimate[-1], result.platform[-1, :3]
+    return {
+        "operator_force_max_n": float(force.max()),
+        "operator_force_rms_n": float(np.sqrt(np.mean(force**2))),
+        "wheel_slip_longitudinal_max_mps": float(slip[:, :2].max()),
+        "wheel_slip_lateral_max_mps": float(slip[:, 2:].max()),
+        "odometry_error_final_m": float(np.hypot(*(pose[:2] - truth[:2]))),
+        "odometry_heading_error_final_deg": float(abs(np.degrees(pose[2] - truth[2]))),
     }
 
 
@@ -237,6 +260,10 @@ def _swap_into_place(staging: Path, out_dir: Path) -> None:
     shutil.rmtree(holder, ignore_errors=True)
 
 
+def _slip(m: dict) -> float:
+    return max(m["wheel_slip_longitudinal_max_mps"], m["wheel_slip_lateral_max_mps"])
+
+
 _TABLE = (
     ("scenario", "", None),
     ("max err", "[mm]", lambda m: f"{1e3 * m['max_tracking_error_m']:.1f}"),
@@ -247,6 +274,9 @@ _TABLE = (
     ("min fwd vel", "[m/s]", lambda m: f"{m['min_forward_velocity_mps']:.4f}"),
     ("max |A v|", "[m/s]", lambda m: f"{m['max_constraint_violation']:.1e}"),
     ("holonomic drift", "[rad]", lambda m: f"{m['holonomic_drift_rad']:.1e}"),
+    ("pull rms/max", "[N]",
+     lambda m: f"{m['operator_force_rms_n']:.1f}/{m['operator_force_max_n']:.1f}"),
+    ("slip max", "[mm/s]", lambda m: f"{1e3 * _slip(m):.2f}"),
     ("wall", "[s]", lambda m: f"{m['wall_time_s']:.1f}"),
 )  # fmt: skip
 """Columns of :func:`summary_table`: title, unit, cell from a :func:`metrics` dict."""

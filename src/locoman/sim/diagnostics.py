@@ -18,6 +18,7 @@ from locoman.model.robot import MobileManipulator
 from .plant import OperatorAction, Plant, PlantState
 
 _NAN2 = np.full(2, np.nan)
+_ZERO3, _ZERO4 = np.zeros(3), np.zeros(4)
 
 
 class Diagnostics:
@@ -83,6 +84,8 @@ class Diagnostics:
             "holonomic": phi - self.c * (theta[self.wheels[0]] - theta[self.wheels[1]]),
             "qp_failed": float(diag.get("qp_failed", 0.0)),
             "constraint_residual": float(diag.get("constraint_residual", 0.0)),
+            "operator_force": state.extras.get("operator_force", _ZERO3),
+            "wheel_slip": state.extras.get("wheel_slip", _ZERO4),
         }
 
     @staticmethod

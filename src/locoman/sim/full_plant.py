@@ -17,6 +17,8 @@ import pinocchio as pin
 from locoman.errors import ParameterError
 from locoman.model.robot import MobileManipulator
 
+from .operator_spring import OperatorSpring
+from .pinocchio_pull import PinocchioPull
 from .plant import OperatorAction, PlantState, SensorReading
 
 
@@ -61,16 +63,31 @@ class WholeBodyDynamics:
         return self.coordinates.rates_from_velocity(theta, v), self._acceleration(q, v, tau)
 
     def integrate(
-        self, theta: np.ndarray, nu: np.ndarray, tau: np.ndarray, dt: float, steps: int
+        self,
+        theta: np.ndarray,
+        nu: np.ndarray,
+        tau: np.ndarray,
+        dt: float,
+        steps: int,
+        external=None,
     ) -> tuple[np.ndarray, np.ndarray]:
-        """Return (theta, nu) after ``steps`` classical RK4 steps of ``dt`` with ``tau`` held."""
-        f = self.derivative
+        """Return (theta, nu) after ``steps`` classical RK4 steps of ``dt`` with ``tau`` held.
+
+        ``external(s, theta, nu)``, if given, adds a state-dependent generalized force at
+        ``s`` [s] from the start (the operator's pull, joint damping).
+        """
+
+        def f(s, theta, nu):
+            total = tau if external is None else tau + external(s, theta, nu)
+            return self.derivative(theta, nu, total)
+
         half, sixth = 0.5 * dt, dt / 6.0
-        for _ in range(steps):
-            k1t, k1n = f(theta, nu, tau)
-            k2t, k2n = f(theta + half * k1t, nu + half * k1n, tau)
-            k3t, k3n = f(theta + half * k2t, nu + half * k2n, tau)
-            k4t, k4n = f(theta + dt * k3t, nu + dt * k3n, tau)
+        for k in range(steps):
+            s = k * dt
+            k1t, k1n = f(s, theta, nu)
+            k2t, k2n = f(s + half, theta + half * k1t, nu + half * k1n)
+            k3t, k3n = f(s + half, theta + half * k2t, nu + half * k2n)
+            k4t, k4n = f(s + dt, theta + dt * k3t, nu + dt * k3n)
             theta = theta + sixth * (k1t + 2.0 * (k2t + k3t) + k4t)
             nu = nu + sixth * (k1n + 2.0 * (k2n + k3n) + k4n)
         return theta, nu
@@ -82,14 +99,28 @@ class FullPlant:
     :param robot: the mobile manipulator.
     :param substeps: RK4 steps per :meth:`step`.
     :param mass_scale: factor on the platform body's mass and inertia in the plant's model.
+    :param spring: the pulling operator's hold on the guided point (None: the operator
+        does not touch the robot).
+    :param arm_damping: viscous damping of each arm joint [N m s/rad].
     """
 
-    def __init__(self, robot: MobileManipulator, substeps: int = 2, mass_scale: float = 1.0):
+    def __init__(
+        self,
+        robot: MobileManipulator,
+        substeps: int = 2,
+        mass_scale: float = 1.0,
+        spring: OperatorSpring | None = None,
+        arm_damping: float = 0.0,
+    ):
         if not (isinstance(substeps, int) and substeps >= 1):
             raise ParameterError(f"substeps must be an integer >= 1, got {substeps!r}")
         self.robot = robot
         self.dynamics = WholeBodyDynamics(robot, mass_scale)
         self.substeps = substeps
+        pulled = spring is not None or arm_damping != 0.0
+        self.pull = (
+            PinocchioPull(robot, self.dynamics.model, spring, arm_damping) if pulled else None
+        )
         self._wheels = robot.constraints.wheel_v
         self.reset(robot.neutral_coordinates())
 
@@ -98,14 +129,19 @@ class FullPlant:
         self.time = 0.0
         self.theta = np.array(theta, dtype=float)
         self.nu = np.zeros(self.dynamics.S.shape[1])
+        self._period_targets = None
 
     def apply_operator(self, action: OperatorAction) -> None:
-        """A kinematic operator does not touch the robot: the controller follows the hand."""
+        """A pulling operator drags the guided point; a kinematic one does not touch it."""
+        if self.pull is not None:
+            self._period_targets = action.targets()
 
     def step(self, torques: np.ndarray, dt: float) -> None:
         """Integrate over ``dt`` [s] with ``torques`` held (RK4)."""
+        if self.pull is not None and self._period_targets is not None:
+            self.pull.start(self._period_targets, dt)
         self.theta, self.nu = self.dynamics.integrate(
-            self.theta, self.nu, torques, dt / self.substeps, self.substeps
+            self.theta, self.nu, torques, dt / self.substeps, self.substeps, self.pull
         )
         self.time += dt
 
@@ -127,4 +163,5 @@ class FullPlant:
 
     def true_state(self) -> PlantState:
         """Return the robot's coordinates and rates now."""
-        return PlantState(self.theta.copy(), self.nu.copy())
+        extras = {} if self.pull is None else {"operator_force": self.pull.force.copy()}
+        return PlantState(self.theta.copy(), self.nu.copy(), extras=extras)

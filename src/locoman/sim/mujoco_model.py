@@ -79,7 +79,7 @@ class ContactSettings:
         if n < 1 or abs(n * self.timestep - period) > 1e-9 * period:
             raise ParameterError(
                 f"the physics step {self.timestep} s does not divide the control period "
-                f"{period} s; choose a step of period / n (e.g. {period / max(n, 1)} s)"
+                f"{period} s; choose the period divided by a whole number (e.g. {period} / {max(n, 1)})"
             )
         return n
 

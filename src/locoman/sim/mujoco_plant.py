@@ -28,10 +28,9 @@ from locoman.errors import ParameterError, SimulationError
 from locoman.model.robot import MobileManipulator
 
 from .mujoco_model import ContactSettings, MujocoModel, build_mujoco_model
-from .operator_spring import OperatorSpring
+from .operator_spring import OperatorSpring, check_operator_mode
 from .plant import OperatorAction, PlantState, SensorReading
 
-OPERATOR_MODES = ("path", "pull")
 _WARNINGS: list[str] = []
 """MuJoCo's warning texts since the last check: they go into the error, not to stderr."""
 
@@ -73,10 +72,7 @@ class MujocoPlant:
         arm_damping: float = 0.0,
         platform_held: bool = False,
     ) -> None:
-        if operator not in OPERATOR_MODES:
-            raise ParameterError(
-                f"unknown operator mode {operator!r}; choose one of {', '.join(OPERATOR_MODES)}"
-            )
+        check_operator_mode(operator)
         if not (math.isfinite(arm_damping) and arm_damping >= 0.0):
             raise ParameterError(
                 f"arm damping must be finite and >= 0 [N m s/rad], got {arm_damping!r}"
@@ -90,6 +86,8 @@ class MujocoPlant:
         self.mj: MujocoModel = build_mujoco_model(robot, self.contact, platform_held)
         self.model = self.mj.model
         self.model.dof_damping[self.mj.joint_dofs[2:]] = arm_damping
+        if platform_held:  # bolted down, its wheel motors off: the wheels do not turn
+            self.model.actuator_gainprm[:2, 0] = 0.0
         self.data = mujoco.MjData(self.model)
         self._jacp = np.zeros((3, self.model.nv))
         self._n = 2 + robot.n_arm
@@ -141,8 +139,7 @@ class MujocoPlant:
         """
         if self.operator != "pull":
             return
-        hand, hand_velocity, hand_acceleration = action.targets()
-        velocity = hand_velocity + (0.5 * self.period) * hand_acceleration
+        hand, velocity = self.spring.hand(action.targets(), self.period)
         lead = self.spring.damping / self.spring.stiffness
         self.data.act[:] = hand + lead * velocity
         self.data.ctrl[self._n :] = velocity
@@ -225,7 +222,9 @@ class MujocoPlant:
         return self.data.actuator_force[self._n : self._n + 3].copy()
 
     def true_state(self) -> PlantState:
-        """Return the true coordinates and rates, with slip and operator force in ``extras``."""
+        """Return the true coordinates and rates; ``extras``: ``operator_force`` (3,) [N],
+        ``wheel_slip`` (4,) [m/s] (longitudinal right, left, lateral right, left), the
+        base's height [m] and tilt [rad]."""
         d, robot = self.data, self.robot
         theta = np.zeros(robot.model.nv)
         theta[:3] = self._pose()
@@ -242,11 +241,8 @@ class MujocoPlant:
         slip = self.wheel_slip()
         tilt = math.acos(max(-1.0, min(1.0, d.xmat[self.mj.base_body, 8])))
         extras = {
-            "slip_longitudinal_right_mps": float(slip[0, 0]),
-            "slip_longitudinal_left_mps": float(slip[1, 0]),
-            "slip_lateral_right_mps": float(slip[0, 1]),
-            "slip_lateral_left_mps": float(slip[1, 1]),
-            "operator_force_n": float(np.linalg.norm(self.operator_force())),
+            "operator_force": self.operator_force(),
+            "wheel_slip": slip.T.ravel(),
             "base_height_m": float(d.xpos[self.mj.base_body, 2]),
             "base_tilt_rad": tilt,
         }

@@ -7,6 +7,10 @@ with :math:`p_h` the hand and :math:`p` the guided point (world frame).  The def
 are of the order of a relaxed human arm's end-point impedance: stiffness 300-1000
 N/m (Mussa-Ivaldi, Hogan & Bizzi, J. Neurosci. 5(10), 1985) and viscosity 5-30
 N s/m (Tsuji, Morasso, Goto & Ito, Biol. Cybern. 72, 1995).
+
+Within a control period the hand moves on from where the operator put it at the
+period's start, at the period's mid-point velocity (:meth:`OperatorSpring.hand`):
+every plant that pulls uses that same hand, so they compare on equal terms.
 """
 
 from __future__ import annotations
@@ -18,7 +22,21 @@ import numpy as np
 
 from locoman.errors import ParameterError
 
-from .plant import OperatorAction
+OPERATOR_MODES = ("path", "pull")
+"""path: the operator's hand is a target (a kinematic arm follows it, or the controller
+tracks it); pull: the hand drags the guided point through an :class:`OperatorSpring`."""
+
+
+def check_operator_mode(mode: str) -> str:
+    """Return ``mode`` if it is one of :data:`OPERATOR_MODES`.
+
+    :raises ParameterError: any other value.
+    """
+    if mode not in OPERATOR_MODES:
+        raise ParameterError(
+            f"unknown operator mode {mode!r}; choose one of {', '.join(OPERATOR_MODES)}"
+        )
+    return mode
 
 
 @dataclass(frozen=True)
@@ -41,15 +59,21 @@ class OperatorSpring:
                 f"operator damping must be a finite number >= 0 [N s/m], got {self.damping!r}"
             )
 
-    def force(
-        self, action: OperatorAction, t: float, point: np.ndarray, velocity: np.ndarray
-    ) -> np.ndarray:
-        """Return the (3,) force [N] on the end point at ``point`` moving at ``velocity``.
+    @staticmethod
+    def hand(
+        targets: tuple[np.ndarray, np.ndarray, np.ndarray], period: float
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Return the hand's (start position [m], velocity [m/s]) over one control period.
 
-        The hand moves on from ``action`` (taken at ``action.time``) with its velocity
-        and acceleration held, so the force is smooth within a control period.
+        ``targets`` are the operator's (position, velocity, acceleration) at the period's
+        start; the hand moves at the mid-period velocity, so it ends where a constant
+        acceleration would take it.
         """
-        s = t - action.time
-        hand = action.hand + s * action.hand_velocity + 0.5 * s * s * action.hand_acceleration
-        hand_velocity = action.hand_velocity + s * action.hand_acceleration
+        position, velocity, acceleration = targets
+        return position, velocity + (0.5 * period) * acceleration
+
+    def force(
+        self, hand: np.ndarray, hand_velocity: np.ndarray, point: np.ndarray, velocity: np.ndarray
+    ) -> np.ndarray:
+        """Return the (3,) force [N] on the end point at ``point`` moving at ``velocity``."""
         return self.stiffness * (hand - point) + self.damping * (hand_velocity - velocity)

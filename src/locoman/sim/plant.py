@@ -42,7 +42,8 @@ class PlantState:
     velocity: np.ndarray | None = None
     """(nv,) the true Pinocchio velocity (base frame) where it is not S nu (a slipping plant)."""
     extras: dict = field(default_factory=dict)
-    """Plant-specific diagnostics (slip at the contacts, operator force, ...), all floats."""
+    """Plant-specific diagnostics, floats or small arrays: ``operator_force`` (3,) [N],
+    ``wheel_slip`` (4,) [m/s] (longitudinal right, left, lateral right, left), ..."""
 
 
 @runtime_checkable

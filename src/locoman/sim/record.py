@@ -67,6 +67,10 @@ SCHEMA: tuple[Channel, ...] = (
     Channel("qp_failed", ("qp_failed",), "-", "1 where the QP failed (the safe stop acted)"),
     Channel("constraint_residual", ("constraint_residual",), "m/s^2",
             "|A q_ddot + A_dot q_dot| of the QP's solution"),
+    Channel("operator_force", ("f_op_x", "f_op_y", "f_op_z"), "N",
+            "the pulling operator's force on the guided point (0 in path mode)"),
+    Channel("wheel_slip", ("slip_long_r", "slip_long_l", "slip_lat_r", "slip_lat_l"), "m/s",
+            "speed of each wheel's material point at its floor contact (0 on a rolling plant)"),
 )  # fmt: skip
 """The record, in CSV column order."""
 

@@ -9,6 +9,7 @@ from __future__ import annotations
 from collections.abc import Callable
 
 from locoman.control.command import Controller
+from locoman.control.gravity_compensation import GravityCompensation
 from locoman.control.paper_controller import PaperController
 from locoman.control.qp_controller import QpController
 from locoman.errors import ParameterError
@@ -16,6 +17,7 @@ from locoman.model.reference import ReferencePoint
 from locoman.model.robot import MobileManipulator
 
 from .full_plant import FullPlant
+from .mujoco_plant import MujocoPlant
 from .plant import Plant
 from .reduced_plant import ReducedPlant
 
@@ -44,6 +46,7 @@ def register_controller(name: str, factory: ControllerFactory) -> None:
 
 def _check(scenario) -> None:
     plant, controller = scenario.plant.kind, scenario.controller.kind
+    check_operator_physics(scenario)
     if plant not in PLANTS:
         raise ParameterError(f"unknown plant {plant!r}; the plants are: {', '.join(PLANTS)}")
     if controller not in CONTROLLERS:
@@ -55,6 +58,31 @@ def _check(scenario) -> None:
         raise ParameterError(
             f"the {controller} controller cannot run on the {plant} plant; "
             f"use the {' or '.join(fits)} plant"
+        )
+
+
+def check_operator_physics(scenario) -> None:
+    """Refuse an operator mode the plant and controller cannot carry out.
+
+    :raises ParameterError: pulling the reduced plant's kinematic arm; the paper
+        controller (wheels only) on a torque-driven arm that nobody holds; a held
+        platform anywhere but on the mujoco plant.
+    """
+    p, controller = scenario.plant, scenario.controller.kind
+    if p.operator == "pull" and p.kind == "reduced":
+        raise ParameterError(
+            "the reduced plant's arm is kinematic (it follows the hand exactly), so nothing "
+            "can pull it; pull the full or the mujoco plant's arm"
+        )
+    if p.operator == "path" and controller == "paper" and p.kind != "reduced":
+        raise ParameterError(
+            f"the paper controller drives the wheels only, and the {p.kind} plant's arm is "
+            "torque-driven: with operator mode 'path' nothing would hold it; let the operator "
+            "pull it (operator mode 'pull') or use the reduced plant"
+        )
+    if p.platform_held and p.kind != "mujoco":
+        raise ParameterError(
+            f"only the mujoco plant can hold its platform still, not the {p.kind} plant"
         )
 
 
@@ -76,13 +104,24 @@ def _reduced(scenario, robot, reference) -> Plant:
 
 
 def _full(scenario, robot, reference) -> Plant:
-    return FullPlant(robot, scenario.plant.substeps, scenario.plant.mass_scale)
+    p = scenario.plant
+    spring = p.spring if p.operator == "pull" else None
+    return FullPlant(robot, p.substeps, p.mass_scale, spring, p.arm_damping)
+
+
+def _mujoco(scenario, robot, reference) -> Plant:
+    p = scenario.plant
+    return MujocoPlant(
+        robot, p.contact, scenario.loop.period, p.operator, p.spring, p.arm_damping,
+        p.platform_held,
+    )  # fmt: skip
 
 
 def _paper(scenario, robot, reference) -> Controller:
+    free_arm = GravityCompensation(robot) if scenario.plant.operator == "pull" else None
     return PaperController(
         robot, reference, scenario.controller, scenario.estimator, scenario.loop.period,
-        scenario.faults.link,
+        scenario.faults.link, free_arm=free_arm,
     )  # fmt: skip
 
 
@@ -94,6 +133,7 @@ def _qp(scenario, robot, reference) -> Controller:
 
 
 register_plant("reduced", _reduced, {"paper"})
-register_plant("full", _full, {"qp"})
+register_plant("full", _full, {"qp", "paper"})
+register_plant("mujoco", _mujoco, {"qp", "paper"})
 register_controller("paper", _paper)
 register_controller("qp", _qp)

@@ -23,7 +23,9 @@ from locoman.model.robot import MobileManipulator, load_robot
 from .diagnostics import Diagnostics
 from .faults import Actuators, FaultLog, FaultySensors, HandJerk, PlatformFaults
 from .loop import Loop
+from .mujoco_model import ContactSettings
 from .operator import PathOperator
+from .operator_spring import OperatorSpring, check_operator_mode
 from .paths import OperatorPath, make_path
 from .registry import make_controller, make_plant
 from .results import finish
@@ -54,12 +56,27 @@ class PlantSettings:
     """Integrator steps per control period (RK4, 5 ms each by default)."""
     mass_scale: float = 1.0
     """Factor on the platform body's mass and inertia in the plant only: a model error."""
+    operator: str = "path"
+    """path: the hand is a target; pull: it drags the guided point through ``spring``."""
+    spring: OperatorSpring = field(default_factory=OperatorSpring)
+    """The pulling operator's stiffness and damping."""
+    arm_damping: float = 0.0
+    """Viscous damping of each arm joint [N m s/rad] (full and mujoco plants)."""
+    contact: ContactSettings = field(default_factory=ContactSettings)
+    """The mujoco plant's friction mu, physics step and contact parameters."""
+    platform_held: bool = False
+    """The mujoco plant's platform fixed where it starts (a fixed-base arm)."""
 
     def __post_init__(self) -> None:
         if not (isinstance(self.substeps, int) and self.substeps >= 1):
             raise ParameterError(f"substeps must be an integer >= 1, got {self.substeps!r}")
         if not (math.isfinite(self.mass_scale) and self.mass_scale > 0.0):
             raise ParameterError(f"mass_scale must be a finite number > 0, got {self.mass_scale!r}")
+        check_operator_mode(self.operator)
+        if not (math.isfinite(self.arm_damping) and self.arm_damping >= 0.0):
+            raise ParameterError(
+                f"arm damping must be finite and >= 0 N m s/rad, got {self.arm_damping!r}"
+            )
 
 
 @dataclass(frozen=True)
