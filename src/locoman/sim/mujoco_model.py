@@ -79,7 +79,8 @@ class ContactSettings:
         if n < 1 or abs(n * self.timestep - period) > 1e-9 * period:
             raise ParameterError(
                 f"the physics step {self.timestep} s does not divide the control period "
-                f"{period} s; choose the period divided by a whole number (e.g. {period} / {max(n, 1)})"
+                f"{period} s; choose the period divided by a whole number "
+                f"(e.g. {period} / {max(n, 1)})"
             )
         return n
 
