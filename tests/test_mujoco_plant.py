@@ -48,6 +48,13 @@ def velocity_map(plant: MujocoPlant, phi: float) -> np.ndarray:
     return t
 
 
+def _point_velocity(plant: MujocoPlant, point: np.ndarray, body: int) -> np.ndarray:
+    """Return the world velocity of ``body``'s material point at ``point`` (MuJoCo's Jacobian)."""
+    jacobian = np.zeros((3, plant.model.nv))
+    mujoco.mj_jac(plant.model, plant.data, jacobian, None, point, body)
+    return jacobian @ plant.data.qvel
+
+
 @pytest.fixture(scope="module", params=("puma", "planar2"))
 def plant(request) -> MujocoPlant:
     return MujocoPlant(cached_robot(request.param), period=PERIOD)
@@ -154,6 +161,27 @@ def test_open_loop_torques_move_the_platform_as_ideal_rolling_predicts(arm):
     assert abs(state.theta[2] - ideal_pose[2]) <= 2.0 * heading_budget
 
 
+def test_slip_is_the_contact_point_velocity_along_and_across_the_wheel(rng):
+    """At a random moving state, slip = the wheel's point velocity below its centre, projected
+    on the rolling direction (axle x e_z) and the axle."""
+    plant = MujocoPlant(cached_robot("puma"), period=PERIOD)
+    plant.reset(random_coordinates(plant.robot, rng))
+    plant.data.qvel[:] = rng.uniform(-1.0, 1.0, plant.model.nv)
+    mujoco.mj_forward(plant.model, plant.data)
+    slip = plant.wheel_slip()
+    for k, geom in enumerate(plant.mj.wheel_geoms):
+        body = plant.model.geom_bodyid[geom]
+        point = plant.data.geom_xpos[geom] - (0.0, 0.0, plant.model.geom_size[geom, 0])
+        velocity = _point_velocity(plant, point, body)
+        axle = (
+            plant.data.xmat[body].reshape(3, 3)
+            @ plant.model.jnt_axis[plant.model.dof_jntid[plant.mj.joint_dofs[k]]]
+        )
+        lateral = np.array([axle[0], axle[1], 0.0]) / np.hypot(axle[0], axle[1])
+        forward = np.cross(lateral, (0.0, 0.0, 1.0))
+        assert_close(slip[k], [velocity @ forward, velocity @ lateral], 1e-12, f"wheel {k}")
+
+
 def test_slip_at_high_friction_stays_small_and_grows_at_low_friction():
     """mu = 1: slip below 2 mm/s after the start (measured 0.7 mm/s); mu = 0.05: the
     traction asked (up to 5 N m / r = 66 N per wheel) exceeds mu N (about 16 N): the
@@ -207,11 +235,9 @@ def test_operator_hand_moves_within_the_period():
     hand = point + velocity * PERIOD + 0.5 * acceleration * PERIOD**2
     hand_velocity = velocity + 0.5 * PERIOD * acceleration  # held over the period
     d = plant.data
-    mujoco.mj_jac(
-        plant.model, d, plant._jacp, None, d.site_xpos[plant.mj.grip_site], plant.mj.guided_body
-    )
-    expected = spring.stiffness * (hand - d.site_xpos[plant.mj.grip_site]) + spring.damping * (
-        hand_velocity - plant._jacp @ d.qvel
+    point = d.site_xpos[plant.mj.grip_site]
+    expected = spring.stiffness * (hand - point) + spring.damping * (
+        hand_velocity - _point_velocity(plant, point, plant.mj.guided_body)
     )
     assert_close(plant.operator_force(), expected, 1e-9, "force after one period")
 

@@ -89,7 +89,7 @@ class MujocoPlant:
         if platform_held:  # bolted down, its wheel motors off: the wheels do not turn
             self.model.actuator_gainprm[:2, 0] = 0.0
         self.data = mujoco.MjData(self.model)
-        self._jacp = np.zeros((3, self.model.nv))
+        self._twist = np.zeros(6)
         self._n = 2 + robot.n_arm
         self._set_spring(self.spring if operator == "pull" else OperatorSpring(1.0, 0.0), operator)
         self._phi = 0.0
@@ -206,15 +206,21 @@ class MujocoPlant:
         material point at its floor contact, right wheel first."""
         m, d = self.model, self.data
         slip = np.zeros((2, 2))
+        twist = self._twist
         for k in range(2):
             geom, body = self.mj.wheel_geoms[k], self._wheel_bodies[k]
-            point = d.geom_xpos[geom] - np.array([0.0, 0.0, self._radius[k]])
-            mujoco.mj_jac(m, d, self._jacp, None, point, body)
-            velocity = self._jacp @ d.qvel
+            mujoco.mj_objectVelocity(m, d, mujoco.mjtObj.mjOBJ_XBODY, body, twist, 0)
+            wx, wy, wz, vx, vy, _ = twist.tolist()
+            origin = d.xpos[body]
+            cx, cy, cz = d.geom_xpos[geom].tolist()
+            # the contact point, below the sphere's centre, relative to the body's origin
+            px, py, pz = cx - origin[0], cy - origin[1], cz - self._radius[k] - origin[2]
+            speed_x = vx + wy * pz - wz * py
+            speed_y = vy + wz * px - wx * pz
             axle = d.xmat[body].reshape(3, 3) @ self._wheel_axes[k]
-            lateral = np.array([axle[0], axle[1], 0.0]) / math.hypot(axle[0], axle[1])
-            forward = np.array([lateral[1], -lateral[0], 0.0])  # lateral x e_z
-            slip[k] = (velocity @ forward, velocity @ lateral)
+            norm = math.hypot(axle[0], axle[1])
+            ax, ay = axle[0] / norm, axle[1] / norm  # lateral; forward is lateral x e_z
+            slip[k] = (speed_x * ay - speed_y * ax, speed_x * ax + speed_y * ay)
         return slip
 
     def operator_force(self) -> np.ndarray:
