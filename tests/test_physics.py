@@ -47,7 +47,7 @@ def test_the_platform_law_makes_dragging_easy():
 def test_full_and_mujoco_plants_agree_when_the_wheels_roll():
     """Same pull, same controller: at mu = 1 the two plants differ only by the contact.
     Measured: max |P_r - hand| 10.25 mm (full) and 10.65 mm (MuJoCo); the MuJoCo operator
-    also holds the platform's static sink into its contacts (about 1 mm x 500 N/m)."""
+    also holds the end point up against the platform's static pitch (1.1 mm x 500 N/m)."""
     full = _metrics(PlantSettings(kind="full", operator="pull"))
     mujoco = _metrics(PULL)
     assert abs(full["max_tracking_error_m"] - mujoco["max_tracking_error_m"]) < 1e-3
