@@ -175,8 +175,9 @@ def test_console_script_runs(tmp_path):
 def test_library_errors_name_the_thing(tmp_path):
     with pytest.raises(ModelError, match="known arms"):
         load_robot("nope")
-    with pytest.raises(FrameError, match="--ee"):
+    with pytest.raises(FrameError, match="ee=FRAME") as raised:
         load_robot("puma", ee="no_such_frame")
+    assert raised.value.parameter == "ee"
     with pytest.raises(JointError, match="joints are"):
         load_robot_urdf(COMPOSITE, ("a", "b"))
     text = Path(COMPOSITE).read_text().replace('ixx="', 'ixx="-', 1)

@@ -22,5 +22,8 @@ def test_short_qp_run(arm):
     assert result.info["max_limit_violation"] <= 1e-9
     assert np.max(result.constraint_violation) < 1e-10
     assert np.all(np.isfinite(result.arm)) and np.all(np.isfinite(result.platform))
+    # The end effector's PD (omega 20 rad/s, zeta 1) has settled after 1 s: the error left is
+    # the zero-order hold's lag on the moving target, measured 0.3-1.4 um over the six arms;
+    # the claim is 2 um (a 1.5x margin over the worst).
     error = np.linalg.norm(result.arm_tip - result.hand, axis=1)
-    assert error[result.time >= 1.0].max() < 5e-3
+    assert error[result.time >= 1.0].max() < 2e-6

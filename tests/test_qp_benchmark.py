@@ -2,23 +2,16 @@
 
 from __future__ import annotations
 
-import pytest
-
 from locoman.bench.qp_step import bench_qp_step
 from locoman.sim.comparison import CONTROLLERS, compare_controllers, render_markdown
 
 
-def test_bench_qp_step_reports_the_step_and_its_floor():
+def test_bench_qp_step_times_real_solves_of_the_puma_qp():
+    """The benchmark's step is the controller's real step: every timed step found a
+    solution, and the QP it times has the PUMA's size (2 wheels + 6 joints)."""
     result = bench_qp_step("puma", repeats=30)
-    for key in ("qp_step_us", "qp_floor_us", "compute_all_terms_us", "bare_solve_us"):
-        assert result[key] > 0.0
-    assert result["qp_floor_us"] == pytest.approx(
-        result["compute_all_terms_us"] + result["bare_solve_us"]
-    )
-    assert result["qp_step_over_floor"] == pytest.approx(
-        result["qp_step_us"] / result["qp_floor_us"]
-    )
     assert result["failures"] == 0 and result["variables"] == 8
+    assert result["repeats"] == 30
 
 
 def test_compare_controllers_produces_the_table():

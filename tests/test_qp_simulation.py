@@ -48,7 +48,8 @@ def test_a_run_keeps_the_constraints_and_tracks_the_operator(manipulability):
     assert np.max(np.abs(result.holonomic - result.holonomic[0])) < 1e-9
     assert result.info["max_limit_violation"] <= 1e-9
     settled = result.time >= 1.0
-    assert np.max(tracking_error(result)[settled]) < 5e-3, "within 5 mm after the transient"
+    # measured 1.2 um (no manipulability task) and 0.7 um: the claim is 2 um after 1 s
+    assert np.max(tracking_error(result)[settled]) < 2e-6, "within 2 um after the transient"
     np.testing.assert_allclose(result.hand[0], p0)
 
 
@@ -59,7 +60,7 @@ def test_the_manipulability_task_raises_w_and_changes_nothing_else_in_kind():
     assert ratio_on[-1] > ratio_off[-1]
     settled = off.time >= 1.0
     for result in (off, on):
-        assert np.max(tracking_error(result)[settled]) < 5e-3
+        assert np.max(tracking_error(result)[settled]) < 2e-6
     assert np.max(np.abs(on.reference_actual - off.reference_actual)) < 0.05
 
 

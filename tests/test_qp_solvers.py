@@ -23,8 +23,8 @@ from locoman.model.reference import reference_point
 SOLVERS = list(qpsolvers.available_solvers)
 
 
-@functools.cache
-def puma_controller_problem():
+def fresh_puma_controller_problem():
+    """Return a new controller (not shared with other tests) and its (q, v)."""
     robot = cached_robot("puma")
     ref = reference_point(robot)
     controller = build_controller(robot, ref, QpSettings())
@@ -37,6 +37,9 @@ def puma_controller_problem():
     p = controller.state.frame_position(robot.ee_frame_id)
     controller.task("end_effector").set_target(p + 0.01, np.array([0.1, 0.0, 0.0]), np.zeros(3))
     return controller, q, v
+
+
+puma_controller_problem = functools.cache(fresh_puma_controller_problem)
 
 
 def infeasible_problem() -> Problem:
@@ -104,18 +107,27 @@ class FailingBackend:
 
 
 def test_a_failed_solve_falls_back_to_the_safe_stop_and_is_counted():
-    controller, q, v = puma_controller_problem()
-    solver = controller.solver
+    """The fallback's torques against the formula of the safe stop, recomputed with other
+    Pinocchio algorithms on a separate data: tau = S^T g (arm) - r diag(S^T M S) nu."""
+    import pinocchio as pin
+
+    controller, q, v = fresh_puma_controller_problem()
     controller.solver = FailingBackend()
-    try:
-        command = controller.step(q, v)
-    finally:
-        controller.solver = solver
+    command = controller.step(q, v)
     assert not command.found and command.acceleration is None
-    assert controller.failures >= 1
+    assert controller.failures == 1
     state = controller.state
-    assert_close(command.torques, controller.fallback.torques(state), 0.0, "fallback torques")
+    model = state.robot.model
+    data = model.createData()
+    zero = np.zeros(model.nv)
+    gravity = state.St @ pin.rnea(model, data, q, zero, zero)
+    gravity[:2] = 0.0
+    mass = pin.crba(model, data, q)
+    mass = np.triu(mass) + np.triu(mass, 1).T
     nu = v[state.actuated_v]
+    expected = gravity - controller.fallback.rate * np.diag(state.St @ mass @ state.S) * nu
+    expected = np.clip(expected, -controller.fallback.effort, controller.fallback.effort)
+    assert_close(command.torques, expected, 1e-9, "fallback torques [N m]")
     assert np.all(command.torques[:2] * nu[:2] < 0.0), "the wheels are braked"
     assert np.all(np.abs(command.torques) <= controller.fallback.effort)
 

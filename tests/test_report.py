@@ -234,7 +234,7 @@ def test_failure_while_replacing_keeps_the_old_directory(tmp_path, previous_run,
 
 def test_existing_directory_is_refused_without_force(tmp_path, previous_run):
     out = previous_run
-    with pytest.raises(OutputError, match=r"already exists and is not empty; pass --force"):
+    with pytest.raises(OutputError, match=r"already exists and is not empty; pass force=True"):
         report.write_outputs(synthetic_result(), out)
     assert [p.name for p in out.iterdir()] == ["old.txt"]
     assert not _leftovers(tmp_path)

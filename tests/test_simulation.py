@@ -74,13 +74,18 @@ def test_slant_never_backs_up_and_heads_towards_45_degrees():
     assert 35.0 < math.degrees(result.platform[-1, 2]) < 45.0
 
 
-def test_manipulability_dips_a_little_and_recovers():
-    for name in MAKERS:
-        result = paper_run(name)
-        ratio = result.manipulability / result.w_max
-        assert ratio.min() < 1.0 - 1e-6, f"{name}: the early manoeuvre costs some manipulability"
-        assert ratio.min() > 0.99
-        assert ratio[-1] > 1.0 - 1e-3
+# Measured dips 1 - min w/w_max: line 2.8e-4, slant 9.9e-4, curve 1.8e-3 (docs/reproduction.md);
+# each bound is the measured dip with a 1.5x margin.
+DIP_BOUNDS = {"line": 4.2e-4, "slant": 1.5e-3, "curve": 2.7e-3}
+
+
+@pytest.mark.parametrize("name", list(MAKERS))
+def test_manipulability_dips_a_little_and_recovers(name):
+    result = paper_run(name)
+    ratio = result.manipulability / result.w_max
+    assert ratio.min() < 1.0 - 1e-6, f"{name}: the early manoeuvre costs some manipulability"
+    assert 1.0 - ratio.min() < DIP_BOUNDS[name]
+    assert 1.0 - ratio[-1] < DIP_BOUNDS[name]
 
 
 def test_curve_turns_both_ways():

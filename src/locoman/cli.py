@@ -336,14 +336,30 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+_OPTIONS = (
+    ("ee=FRAME", "--ee FRAME"),
+    ("wheel_radius=R", "--wheel-radius R"),
+    ("force=True", "--force"),
+    ("another out_dir", "another --out"),
+)
+"""How the library's parameter names read as this command's options."""
+
+
+def error_line(exc: LocomanError) -> str:
+    """Return the one line the CLI prints for ``exc``, in the words of its options."""
+    message = " ".join(str(exc).split())
+    for library, option in _OPTIONS:
+        message = message.replace(library, option)
+    return f"locoman: error: {message}"
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run the ``locoman`` command; return its exit status."""
     args = build_parser().parse_args(argv)
     try:
         return args.func(args)
     except LocomanError as exc:
-        message = " ".join(str(exc).split())
-        print(f"locoman: error: {message}", file=sys.stderr)
+        print(error_line(exc), file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print("locoman: interrupted", file=sys.stderr)

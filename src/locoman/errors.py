@@ -9,7 +9,16 @@ from __future__ import annotations
 
 
 class LocomanError(Exception):
-    """Base class of every error raised by locoman on bad input or a failed run."""
+    """Base class of every error raised by locoman on bad input or a failed run.
+
+    ``parameter`` names the library parameter at fault (``ee``, ``wheel_radius``,
+    ``force``...) when there is one, so that a front end can speak of its own option
+    instead; messages name parameters as ``name=VALUE``.
+    """
+
+    def __init__(self, message: str = "", *, parameter: str | None = None) -> None:
+        super().__init__(message)
+        self.parameter = parameter
 
 
 class ModelError(LocomanError):

@@ -2,16 +2,14 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-from typing import Protocol, runtime_checkable
+from typing import NamedTuple, Protocol, runtime_checkable
 
 import numpy as np
 
 from locoman.control.signals import OperatorAction, SensorReading
 
 
-@dataclass(frozen=True)
-class Command:
+class Command(NamedTuple):
     """One control period's output.
 
     ``torques`` are for every actuated joint: right wheel, left wheel, then the arm joints
@@ -20,7 +18,7 @@ class Command:
     """
 
     torques: np.ndarray
-    diagnostics: dict = field(default_factory=dict)
+    diagnostics: dict
 
 
 @runtime_checkable

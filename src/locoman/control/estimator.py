@@ -43,8 +43,9 @@ class HandEstimator:
         smooth = SmoothingSettings(settings.smoothing.window, settings.smoothing.degree, period)
         self.fit = SlidingPolynomialFit(smooth, dim=2)
         self.link = Sensor(settings.delay, link_faults)
-        self.measured = np.zeros(robot.model.nv)
-        self._pose_and_arm = np.concatenate([[0, 1, 2], robot.arm_v]).astype(int)
+        self.measured = [0.0] * robot.model.nv
+        self._pose_and_arm = [0, 1, 2, *robot.arm_v.tolist()]
+        self._to_q = robot.coordinates.to_configuration
         self.hand_estimate = np.zeros(2)
 
     def update(
@@ -53,9 +54,10 @@ class HandEstimator:
         """Return (y_d, dy_d/dt, d2y_d/dt2) [m, m/s, m/s^2] after the readings at ``t``."""
         delivered = self.link.sample(t, np.concatenate([pose, arm]))
         if delivered is not None:
-            self.measured[self._pose_and_arm] = delivered
-            q = self.robot.coordinates.to_configuration(self.measured)
-            pin.framesForwardKinematics(self.model, self.data, q)
+            measured = self.measured
+            for i, value in zip(self._pose_and_arm, delivered.tolist(), strict=True):
+                measured[i] = value
+            pin.framesForwardKinematics(self.model, self.data, self._to_q(measured))
             self.hand_estimate = self.data.oMf[self.frame_id].translation[:2].copy()
         if not self.settings.smoothing_enabled:
             p, v, a = operator.targets()

@@ -49,9 +49,11 @@ class PaperController:
         self.law = LinearizingLaw(self.dynamics, reference.position_platform, settings.gains)
         self.estimator = HandEstimator(robot, estimator, period, link_faults)
         self.odometry = make_odometry(estimator.odometry, robot.constraints)
-        self._theta = np.zeros(5)
-        self._wheels = list(self.dynamics.constraints.wheel_v)
-        self._zeros = np.zeros(2 + robot.n_arm)
+        self._theta = [0.0] * 5
+        self._right, self._left = (int(i) for i in self.dynamics.constraints.wheel_v)
+        self._arm_zeros = [0.0] * robot.n_arm
+        self._to_q = self.dynamics.coordinates.to_configuration
+        self._law_parts = (self.law.reference.state, self.law.outer_loop.acceleration)
 
     def reset(self, pose: np.ndarray, reading: SensorReading | None = None) -> None:
         """Start the odometry at ``pose`` (x_c, y_c, phi) [m, rad]."""
@@ -59,19 +61,20 @@ class PaperController:
 
     def step(self, t: float, reading: SensorReading, operator: OperatorAction) -> Command:
         """Return the law's wheel torques for the readings at ``t`` [s]."""
+        # Python floats and lists: numpy's per-call overhead would dominate this small step.
         pose = self.odometry.update(reading)
         theta = self._theta
-        theta[:3] = pose
-        theta[self._wheels] = reading.wheel_angles
+        theta[0], theta[1], theta[2] = pose.tolist()
+        theta[self._right], theta[self._left] = reading.wheel_angles.tolist()
         y_d, yd_d, ydd_d = self.estimator.update(t, pose, reading.arm_positions, operator)
-        out = self.law.evaluate(
-            self.dynamics.configuration(theta), reading.wheel_rates, y_d, yd_d, ydd_d
-        )
-        torques = self._zeros.copy()
-        torques[:2] = out.torques
+        q, nu = self._to_q(theta), reading.wheel_rates
+        output_state, outer_loop = self._law_parts
+        output = output_state(q, nu)
+        outer = outer_loop(output, y_d, yd_d, ydd_d)
+        tau_r, tau_l = self.law.torques(q, nu, output, outer)
         return Command(
-            torques,
-            {"reference_desired": y_d, "outer": out.outer, "reference_estimate": out.output},
+            np.array([tau_r, tau_l, *self._arm_zeros]),
+            {"reference_desired": y_d, "outer": outer, "pose_estimate": pose},
         )
 
     def fault_counts(self) -> dict[str, int]:

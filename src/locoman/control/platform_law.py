@@ -182,7 +182,7 @@ class LinearizingLaw:
 
     def torques(
         self, q: np.ndarray, nu: np.ndarray, output: tuple[float, ...], outer: tuple[float, float]
-    ) -> np.ndarray:
+    ) -> tuple[float, float]:
         """Return the wheel torques (tau_r, tau_l) [N m] that make d2y/dt2 = v (eqs. (39)-(40))."""
         ydx, ydy, omega, f00, f01, f10, f11 = output[2:]
         ox, oy = outer
@@ -194,7 +194,7 @@ class LinearizingLaw:
         (m00, m01), (m10, m11), (h0, h1) = self.dynamics.reduced_terms_floats(q, n0, n1)
         g0, g1 = m00 * u0 + m01 * u1 + h0, m10 * u0 + m11 * u1 + h1
         (e00, e01), (e10, e11) = self._input_rows
-        return np.array((e00 * g0 + e01 * g1, e10 * g0 + e11 * g1))  # eq. (39)
+        return e00 * g0 + e01 * g1, e10 * g0 + e11 * g1  # eq. (39)
 
     def evaluate(
         self,
@@ -209,7 +209,7 @@ class LinearizingLaw:
         outer = self.outer_loop.acceleration(output, y_desired, yd_desired, ydd_desired)
         f00, f01, f10, f11 = output[5:]
         return LawOutput(
-            self.torques(q, nu, output, outer),
+            np.array(self.torques(q, nu, output, outer)),
             np.array(output[:2]),
             np.array(output[2:4]),
             np.array(outer),

@@ -93,7 +93,7 @@ class QpController:
             {
                 "reference_desired": y_d,
                 "outer": outer,
-                "reference_estimate": np.array(output[:2]),
+                "pose_estimate": pose,
                 "qp_failed": 0.0 if command.found else 1.0,
                 "constraint_residual": residual,
             },

@@ -5,7 +5,7 @@ Plants (:mod:`locoman.sim.plant`) produce them; controllers consume them.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -41,13 +41,13 @@ class OperatorAction:
         return self._targets
 
 
-@dataclass(frozen=True)
-class SensorReading:
-    """What the robot's sensors give at one instant (SI units, radians).
+class SensorReading(NamedTuple):
+    """What the robot's sensors give at one instant (SI units, radians); immutable.
 
     ``pose`` is an ideal pose sensor (x_c, y_c, phi) that passes the plant's true
     pose through; it exists for the paper's setting and for tests.  A controller that
-    dead-reckons its odometry uses only the wheel encoders.
+    dead-reckons its odometry uses only the wheel encoders.  (A named tuple: the loop
+    makes one every period, and it is the cheapest immutable record Python has.)
     """
 
     time: float

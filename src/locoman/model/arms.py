@@ -111,7 +111,8 @@ def arm_spec(name: str) -> ArmSpec:
     except KeyError:
         raise ModelError(
             f"unknown arm '{name}'; known arms: {', '.join(ARMS)}; or give a URDF path and "
-            "--ee FRAME"
+            "ee=FRAME",
+            parameter="ee",
         ) from None
 
 

@@ -184,6 +184,11 @@ class WheelConstraints:
         out[:3] = -self._dep_inverse @ self.drift(q, v)
         return out
 
+    @property
+    def contact_matrix(self) -> np.ndarray:
+        """Return the rows of every contact constraint (4 x nv for two wheels), rank-deficient."""
+        return self._full
+
     def violation(self, q: np.ndarray, v: np.ndarray) -> float:
         """Return max |A v| over the four contact rows [m/s] (A is configuration-independent)."""
         return float(np.max(np.abs(self._full @ v)))

@@ -35,7 +35,8 @@ def resolve_frame(model: pin.Model, name: str, source: str = "the model") -> int
         body = [f.name for f in model.frames if f.type in (pin.BODY, pin.OP_FRAME)]
         raise FrameError(
             f"no frame '{name}' in {source}; link frames are: {', '.join(body)}; pass one of "
-            "them with --ee"
+            "them as ee=FRAME",
+            parameter="ee",
         )
     return min(matches, key=lambda i: _FRAME_PREFERENCE.index(model.frames[i].type))
 
@@ -129,7 +130,7 @@ class MobileManipulator:
     def frame_placement(self, q: np.ndarray, frame_id: int) -> pin.SE3:
         """Return the placement of frame ``frame_id`` in the world at ``q``."""
         pin.framesForwardKinematics(self.model, self.data, q)
-        return self.data.oMf[frame_id]
+        return pin.SE3(self.data.oMf[frame_id])
 
 
 def _names(model: pin.Model) -> set[str]:
@@ -202,7 +203,9 @@ def load_robot(
     """
     if isinstance(arm, Path) or str(arm).lower().endswith(".urdf"):
         if ee is None:
-            raise FrameError(f"arm URDF '{arm}' needs an end-effector frame: pass --ee FRAME")
+            raise FrameError(
+                f"arm URDF '{arm}' needs an end-effector frame: pass ee=FRAME", parameter="ee"
+            )
         spec = ArmSpec(Path(arm).stem, f"arm from {arm}", ee, guided or ee, urdf="-")
         arm_models = load_urdf_models(Path(arm))
     else:
@@ -277,7 +280,8 @@ def load_robot_urdf(
         if any(r is None for r in radii):
             raise ModelError(
                 f"cannot read the wheel radius from '{path}': the wheels have no collision "
-                "cylinder; pass --wheel-radius R"
+                "cylinder; pass wheel_radius=R",
+                parameter="wheel_radius",
             )
         if abs(radii[0] - radii[1]) > 1e-9:
             raise ModelError(f"the wheels of '{path}' have different radii {radii}")

@@ -145,12 +145,14 @@ def check_output_dir(out_dir: Path, force: bool) -> None:
     if out_dir.exists() or out_dir.is_symlink():
         if not out_dir.is_dir():
             raise OutputError(
-                f"output path '{out_dir}' exists and is not a directory; choose another --out"
+                f"output path '{out_dir}' exists and is not a directory; choose another out_dir",
+                parameter="out_dir",
             )
         if any(out_dir.iterdir()) and not force:
             raise OutputError(
-                f"output directory '{out_dir}' already exists and is not empty; pass --force "
-                "to replace it or choose another --out"
+                f"output directory '{out_dir}' already exists and is not empty; pass force=True "
+                "to replace it or choose another out_dir",
+                parameter="out_dir",
             )
     parent = out_dir.absolute().parent
     try:

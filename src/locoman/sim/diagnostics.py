@@ -5,8 +5,6 @@ The controller never sees any of this: it is the truth the metrics compare again
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 import pinocchio as pin
 
@@ -18,10 +16,16 @@ from locoman.model.robot import MobileManipulator
 from .plant import OperatorAction, Plant, PlantState
 
 _NAN2 = np.full(2, np.nan)
+_NAN_V = np.full(1, np.nan)
 
 
 class Diagnostics:
-    """Turns one period's truth, command and operator action into a sample of the record.
+    """Keeps each period's truth cheaply, and derives the record's channels after the run.
+
+    :meth:`raw` runs every period and only copies (the true state, the applied torques,
+    the command's diagnostics, the hand); :meth:`derive` turns a block of raw samples into
+    the channels of :data:`locoman.sim.record.SCHEMA`: closed forms on whole arrays, and
+    Pinocchio once per sample only for the guided point and the manipulability.
 
     :param robot: the robot (the scoring model: kinematics and manipulability).
     :param reference: P_r in the platform frame.
@@ -36,64 +40,97 @@ class Diagnostics:
         self.tip = tip_frame_id
         cons = robot.constraints
         self.S = cons.null_space_basis(None)
+        self.reference_xy = np.asarray(reference.position_platform, dtype=float)
         self.output = ReferenceOutput(robot.model, self.S[:, :2], reference.position_platform)
         self.c = cons.radius / (2.0 * cons.half_track)
-        self.axle = [float(v) for v in cons.axle_midpoint[:2]]
+        self.axle = np.asarray(cons.axle_midpoint[:2], dtype=float)
         self.wheels = list(cons.wheel_v)
         self.platform_v = [0, 1, 2, *self.wheels]
         self.arm_v = robot.arm_v
         self.manipulability = robot.reference_manipulability
 
-    def sample(
-        self,
-        plant: Plant,
-        state: PlantState,
-        command: Command,
-        applied: np.ndarray,
-        action: OperatorAction,
+    def raw(
+        self, state: PlantState, command: Command, applied: np.ndarray, action: OperatorAction
     ) -> dict:
-        """Return the record's values for this period (see :data:`locoman.sim.record.SCHEMA`)."""
-        theta, nu = state.theta, state.nu
-        q = self.robot.coordinates.to_configuration(theta)
-        v = self.S @ nu if state.velocity is None else state.velocity
-        pin.framesForwardKinematics(self.model, self.data, q)
-        out = self.output.state(q, nu)
-        x, y, phi = theta[0], theta[1], theta[2]
-        c, s = math.cos(phi), math.sin(phi)
-        ax, ay = self.axle
+        """Return this period's raw sample (copies only: the loop calls it every period)."""
         diag = command.diagnostics
         return {
-            "platform": theta[self.platform_v],
-            "wheel_rates": nu[:2],
-            "arm": theta[self.arm_v],
-            "arm_rates": nu[2:],
+            "theta": state.theta,
+            "nu": state.nu,
+            "velocity": _NAN_V if state.velocity is None else state.velocity,
+            "applied": applied,
             "hand": action.hand,
-            "arm_tip": self.data.oMf[self.tip].translation.copy(),
             "reference_desired": diag.get("reference_desired", _NAN2),
-            "reference_actual": np.array(out[:2]),
-            "axle_midpoint": np.array((x + c * ax - s * ay, y + s * ax + c * ay)),
-            "pose_estimate": diag.get("pose_estimate", theta[:3]),
-            "forward_velocity": float(v[0]),
-            "manipulability": self.manipulability.value(q),
-            "torques": applied[:2],
-            "arm_torques": applied[2:],
             "outer": diag.get("outer", _NAN2),
-            "output_acceleration": self._output_acceleration(plant, applied, out),
-            "constraint_violation": self.robot.constraints.violation(q, v),
-            "holonomic": phi - self.c * (theta[self.wheels[0]] - theta[self.wheels[1]]),
+            "pose_estimate": diag.get("pose_estimate", state.theta[:3]),
             "qp_failed": float(diag.get("qp_failed", 0.0)),
             "constraint_residual": float(diag.get("constraint_residual", 0.0)),
         }
 
-    @staticmethod
-    def _output_acceleration(plant: Plant, applied: np.ndarray, out: tuple) -> np.ndarray:
-        r"""Return :math:`\ddot y = \Phi\dot\nu + \omega\,e_z \times \dot y` (from eq. (34))."""
+    def derive(self, raw: dict[str, np.ndarray], plant: Plant) -> dict[str, np.ndarray]:
+        """Return the record's channels for a block of raw samples (rows = samples)."""
+        theta, nu, applied = raw["theta"], raw["nu"], raw["applied"]
+        velocity = raw["velocity"]
+        if velocity.shape[-1] != theta.shape[-1] or np.isnan(velocity).all():
+            velocity = nu @ self.S.T
+        phi = theta[:, 2]
+        c, s = np.cos(phi), np.sin(phi)
+        (rx, ry), (ax, ay) = self.reference_xy, self.axle
+        tips, w = self._kinematics(theta)
+        return {
+            "platform": theta[:, self.platform_v],
+            "wheel_rates": nu[:, :2],
+            "arm": theta[:, self.arm_v],
+            "arm_rates": nu[:, 2:],
+            "hand": raw["hand"],
+            "arm_tip": tips,
+            "reference_desired": raw["reference_desired"],
+            "reference_actual": np.column_stack(
+                (theta[:, 0] + c * rx - s * ry, theta[:, 1] + s * rx + c * ry)
+            ),  # eqs. (31)-(32)
+            "axle_midpoint": np.column_stack(
+                (theta[:, 0] + c * ax - s * ay, theta[:, 1] + s * ax + c * ay)
+            ),
+            "pose_estimate": raw["pose_estimate"],
+            "forward_velocity": velocity[:, 0],
+            "manipulability": w,
+            "torques": applied[:, :2],
+            "arm_torques": applied[:, 2:],
+            "outer": raw["outer"],
+            "output_acceleration": self._output_acceleration(plant, theta, nu, applied),
+            "constraint_violation": np.max(
+                np.abs(velocity @ self.robot.constraints.contact_matrix.T), axis=1
+            ),
+            "holonomic": phi - self.c * (theta[:, self.wheels[0]] - theta[:, self.wheels[1]]),
+            "qp_failed": raw["qp_failed"],
+            "constraint_residual": raw["constraint_residual"],
+        }
+
+    def _kinematics(self, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Return the guided point [m] and w, one Pinocchio pass per sample."""
+        to_q, model, data = self.robot.coordinates.to_configuration, self.model, self.data
+        tips, w = np.empty((len(theta), 3)), np.empty(len(theta))
+        value = self.manipulability.value
+        for k, row in enumerate(theta):
+            q = to_q(row)
+            pin.framesForwardKinematics(model, data, q)
+            tips[k] = data.oMf[self.tip].translation
+            w[k] = value(q)
+        return tips, w
+
+    def _output_acceleration(self, plant, theta, nu, applied) -> np.ndarray:
+        r"""Return :math:`\ddot y = \Phi\dot\nu + \omega\,e_z \times \dot y` (from eq. (34)),
+        or NaN where the plant cannot say its acceleration."""
         acceleration = getattr(plant, "acceleration", None)
+        out = np.full((len(theta), 2), np.nan)
         if acceleration is None:
-            return _NAN2
-        n0, n1 = acceleration(applied)[:2].tolist()
-        ydx, ydy, omega, f00, f01, f10, f11 = out[2:]
-        return np.array((f00 * n0 + f01 * n1 - omega * ydy, f10 * n0 + f11 * n1 + omega * ydx))
+            return out
+        to_q, state = self.robot.coordinates.to_configuration, self.output.state
+        for k in range(len(theta)):
+            n0, n1 = acceleration(theta[k], nu[k], applied[k])[:2].tolist()
+            ydx, ydy, omega, f00, f01, f10, f11 = state(to_q(theta[k]), nu[k])[2:]
+            out[k] = (f00 * n0 + f01 * n1 - omega * ydy, f10 * n0 + f11 * n1 + omega * ydx)
+        return out
 
 
 def limit_excess(

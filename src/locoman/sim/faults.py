@@ -8,7 +8,6 @@ every fault as it acts.
 
 from __future__ import annotations
 
-import dataclasses
 import math
 from dataclasses import dataclass, field
 
@@ -119,7 +118,7 @@ class FaultySensors:
         self.log.count("stale_odometry", stale)
         if stale and self._held is not None:
             pose, wheels = self._held
-            return dataclasses.replace(reading, pose=pose, wheel_angles=wheels)
+            return reading._replace(pose=pose, wheel_angles=wheels)
         self._held = (reading.pose, reading.wheel_angles)
         return reading
 

@@ -109,9 +109,9 @@ class FullPlant:
         )
         self.time += dt
 
-    def acceleration(self, torques: np.ndarray) -> np.ndarray:
-        """Return d nu/dt now under ``torques``."""
-        return self.dynamics.acceleration(self.theta, self.nu, torques)
+    def acceleration(self, theta: np.ndarray, nu: np.ndarray, torques: np.ndarray) -> np.ndarray:
+        """Return d nu/dt at the state (theta, nu) under ``torques``."""
+        return self.dynamics.acceleration(theta, nu, torques)
 
     def read_sensors(self) -> SensorReading:
         """Return the encoders, the arm's joints and the ideal pose sensor."""

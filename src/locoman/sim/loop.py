@@ -54,7 +54,7 @@ def run_loop(
     """
     plant, controller, operator = loop.plant, loop.controller, loop.operator
     sense, actuate, record = loop.sensors.apply, loop.actuators.apply, recorder.record
-    sample = loop.diagnostics.sample
+    sample = loop.diagnostics.raw
     plant.reset(initial)
     controller.reset(initial[:3].copy(), plant.read_sensors())
     period, steps = loop.period, loop.steps
@@ -73,7 +73,7 @@ def run_loop(
                 f"the plant's state is not finite at t = {t:.3f} s: the run diverged; "
                 "lower the gains or the speed, or shorten the control period"
             )
-        record(k, sample(plant, state, command, applied, action))
+        record(k, sample(state, command, applied, action))
         if k == steps - 1:
             break
         plant.step(applied, period)

@@ -21,8 +21,7 @@ rates are ``nu = (theta_r_dot, theta_l_dot, arm rates...)`` with
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-from typing import Protocol, runtime_checkable
+from typing import NamedTuple, Protocol, runtime_checkable
 
 import numpy as np
 
@@ -31,9 +30,8 @@ from locoman.control.signals import OperatorAction, SensorReading
 __all__ = ["OperatorAction", "Plant", "PlantState", "SensorReading"]
 
 
-@dataclass(frozen=True)
-class PlantState:
-    """The plant's true state, for scoring only: controllers never see it."""
+class PlantState(NamedTuple):
+    """The plant's true state, for scoring only: controllers never see it; immutable."""
 
     theta: np.ndarray
     """(nv,) generalized coordinates of the controller's robot model."""
@@ -41,7 +39,7 @@ class PlantState:
     """(2 + n_arm,) wheel rates then arm rates."""
     velocity: np.ndarray | None = None
     """(nv,) the true Pinocchio velocity (base frame) where it is not S nu (a slipping plant)."""
-    extras: dict = field(default_factory=dict)
+    extras: dict | None = None
     """Plant-specific diagnostics (slip at the contacts, operator force, ...), all floats."""
 
 

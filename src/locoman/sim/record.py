@@ -142,20 +142,29 @@ class SimulationResult:
 
 
 class ArrayRecorder:
-    """Keeps every sample in preallocated arrays."""
+    """Keeps every raw sample in preallocated arrays; :meth:`series` derives the channels.
 
-    def __init__(self, steps: int) -> None:
+    :param steps: the number of samples.
+    :param derive: turns raw arrays (rows = samples) into the channels of :data:`SCHEMA`.
+    """
+
+    def __init__(self, steps: int, derive) -> None:
         self.steps = steps
+        self.derive = derive
         self.arrays: dict[str, np.ndarray] | None = None
 
     def record(self, k: int, sample: dict) -> None:
-        """Store sample ``k``."""
+        """Store raw sample ``k``."""
         if self.arrays is None:
             self.arrays = {
-                c.name: np.zeros((self.steps,) + np.shape(sample[c.name])) for c in SCHEMA
+                name: np.zeros((self.steps,) + np.shape(value)) for name, value in sample.items()
             }
         for name, array in self.arrays.items():
             array[k] = sample[name]
+
+    def series(self) -> dict[str, np.ndarray]:
+        """Return the record's channels, one row per sample."""
+        return self.derive(self.arrays)
 
 
 @dataclass
@@ -181,14 +190,25 @@ class RunSummary:
 
 
 class SummaryRecorder:
-    """Keeps running extremes only: memory does not grow with the run's length."""
+    """Keeps running extremes only: memory does not grow with the run's length.
 
-    def __init__(self, steps: int) -> None:
+    :param steps: the number of samples (unused: nothing is preallocated).
+    :param derive: as for :class:`ArrayRecorder`, applied to one sample at a time.
+    """
+
+    def __init__(self, steps: int, derive) -> None:
         self.summary = RunSummary()
+        self.derive = derive
         self._holonomic0: float | None = None
 
-    def record(self, k: int, sample: dict) -> None:
-        """Fold sample ``k`` into the running extremes."""
+    def record(self, k: int, raw: dict) -> None:
+        """Fold raw sample ``k`` into the running extremes."""
+        rows = self.derive({name: np.asarray(value)[None] for name, value in raw.items()})
+        sample = {name: value[0] for name, value in rows.items()}
+        self.fold(k, sample)
+
+    def fold(self, k: int, sample: dict) -> None:
+        """Fold the channels of sample ``k`` into the running extremes."""
         s = self.summary
         s.samples += 1
         s.last = sample

@@ -78,10 +78,13 @@ class ReducedPlant:
         )
         self.time += dt
 
-    def acceleration(self, torques: np.ndarray) -> np.ndarray:
-        """Return d nu/dt of the wheels now under ``torques`` [rad/s^2] (eq. (8))."""
-        q = self.dynamics.configuration(self.platform)
-        return self.dynamics.reduced_acceleration(q, self.nu, torques[:2])
+    def acceleration(self, theta: np.ndarray, nu: np.ndarray, torques: np.ndarray) -> np.ndarray:
+        """Return d nu/dt of the wheels at the state (theta, nu) under ``torques`` (eq. (8))."""
+        platform = np.zeros(5)
+        platform[:3] = theta[:3]
+        platform[self._platform_wheels] = theta[self._robot_wheels]
+        q = self.dynamics.configuration(platform)
+        return self.dynamics.reduced_acceleration(q, nu[:2], torques[:2])
 
     def read_sensors(self) -> SensorReading:
         """Return the encoders, the arm's joints and the ideal pose sensor."""

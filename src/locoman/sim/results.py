@@ -23,10 +23,14 @@ def finish(parts, summary_only: bool, progress) -> SimulationResult | RunSummary
     qp = scenario.controller.qp
     effort = actuator_effort(robot, qp)
     speed_limit = qp.wheel_speed_limit if scenario.controller.kind == "qp" else None
+
+    def derive(raw):
+        return loop.diagnostics.derive(raw, loop.plant)
+
     recorder = (
-        _LimitedSummary(loop.steps, robot, effort, speed_limit)
+        _LimitedSummary(loop.steps, derive, robot, effort, speed_limit)
         if summary_only
-        else ArrayRecorder(loop.steps)
+        else ArrayRecorder(loop.steps, derive)
     )
     wall = run_loop(loop, parts.initial, recorder, progress)
     info = _info(parts)
@@ -38,7 +42,7 @@ def finish(parts, summary_only: bool, progress) -> SimulationResult | RunSummary
         summary.wall_time_s, summary.info = wall, info
         summary.faults = _faults(loop.log, summary.qp_failures, loop.period)
         return summary
-    series = recorder.arrays
+    series = recorder.series()
     time = np.arange(loop.steps) * loop.period
     failed = series["qp_failed"] > 0.5
     info["qp_failures"] = int(failed.sum())
@@ -86,13 +90,13 @@ def _faults(log, qp_failures: int, period: float) -> dict:
 class _LimitedSummary(SummaryRecorder):
     """The summary recorder, also folding the largest excess over any limit."""
 
-    def __init__(self, steps: int, robot, effort, speed_limit) -> None:
-        super().__init__(steps)
+    def __init__(self, steps: int, derive, robot, effort, speed_limit) -> None:
+        super().__init__(steps, derive)
         self.robot, self.effort, self.speed_limit = robot, effort, speed_limit
         self.worst_limit = 0.0
 
-    def record(self, k: int, sample: dict) -> None:
-        super().record(k, sample)
+    def fold(self, k: int, sample: dict) -> None:
+        super().fold(k, sample)
         torques = np.concatenate([sample["torques"], sample["arm_torques"]])
         excess = limit_excess(
             self.robot, sample["arm"], sample["arm_rates"], sample["wheel_rates"], torques,
