@@ -96,8 +96,12 @@ class ReferenceOutput:
         pin.computeJointJacobians(self.model, self.data, pin.neutral(self.model))
         pin.updateFramePlacements(self.model, self.data)
         local = pin.getFrameJacobian(self.model, self.data, self.frame_id, pin.LOCAL)
-        self._point_jacobian_rows = (local[:2] @ wheel_basis).tolist()  # P_r rate, platform frame
-        self._yaw_coefficients = (local[5] @ wheel_basis).tolist()  # heading rate
+        self.point_jacobian = local[:2] @ wheel_basis
+        """P_r's rate in the platform frame per wheel rate (2 x 2): Phi_local of eq. (34)."""
+        self.yaw_coefficients = local[5] @ wheel_basis
+        """The heading rate per wheel rate (2,)."""
+        self._point_jacobian_rows = self.point_jacobian.tolist()
+        self._yaw_coefficients = self.yaw_coefficients.tolist()
         self._reference_xy = self.reference_point.tolist()
         self._root_q = model.joints[1].idx_q
 

@@ -149,6 +149,17 @@ class PlatformDynamics:
         _, reduced_mass, reduced_bias = self.terms(q, nu)
         return solve2(reduced_mass, self._st_b @ tau - reduced_bias)
 
+    def reduced_accelerations(self, nu: np.ndarray, tau: np.ndarray) -> np.ndarray | None:
+        r"""Return :math:`\dot\nu` for rows of wheel rates and torques at once, or None.
+
+        Only where S^T M S is constant and S^T h a quadratic form of nu (then the pose does
+        not matter); otherwise None, and :meth:`reduced_acceleration` is the way.
+        """
+        if self._bias_forms is None:
+            return None
+        bias = np.column_stack([np.einsum("ki,ij,kj->k", nu, f, nu) for f in self._bias_forms])
+        return (tau @ self._st_b.T - bias) @ np.linalg.inv(self._constant_mass).T
+
     def state_derivative(self, theta: np.ndarray, nu: np.ndarray, tau: np.ndarray):
         """Return (d theta/dt, d nu/dt): q follows v = S nu exactly, so A v = 0 by construction.
 

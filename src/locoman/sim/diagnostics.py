@@ -41,7 +41,9 @@ class Diagnostics:
         cons = robot.constraints
         self.S = cons.null_space_basis(None)
         self.reference_xy = np.asarray(reference.position_platform, dtype=float)
-        self.output = ReferenceOutput(robot.model, self.S[:, :2], reference.position_platform)
+        output = ReferenceOutput(robot.model, self.S[:, :2], reference.position_platform)
+        self.point_jacobian = output.point_jacobian
+        self.yaw_coefficients = output.yaw_coefficients
         self.c = cons.radius / (2.0 * cons.half_track)
         self.axle = np.asarray(cons.axle_midpoint[:2], dtype=float)
         self.wheels = list(cons.wheel_v)
@@ -121,16 +123,27 @@ class Diagnostics:
     def _output_acceleration(self, plant, theta, nu, applied) -> np.ndarray:
         r"""Return :math:`\ddot y = \Phi\dot\nu + \omega\,e_z \times \dot y` (from eq. (34)),
         or NaN where the plant cannot say its acceleration."""
-        acceleration = getattr(plant, "acceleration", None)
-        out = np.full((len(theta), 2), np.nan)
-        if acceleration is None:
-            return out
-        to_q, state = self.robot.coordinates.to_configuration, self.output.state
-        for k in range(len(theta)):
-            n0, n1 = acceleration(theta[k], nu[k], applied[k])[:2].tolist()
-            ydx, ydy, omega, f00, f01, f10, f11 = state(to_q(theta[k]), nu[k])[2:]
-            out[k] = (f00 * n0 + f01 * n1 - omega * ydy, f10 * n0 + f11 * n1 + omega * ydx)
-        return out
+        batch = getattr(plant, "accelerations", None)
+        single = getattr(plant, "acceleration", None)
+        if batch is not None:
+            nu_dot = batch(theta, nu, applied)[:, :2]
+        elif single is not None:
+            rows = zip(theta, nu, applied, strict=True)
+            nu_dot = np.array([single(*row)[:2] for row in rows]).reshape(-1, 2)
+        else:
+            return np.full((len(theta), 2), np.nan)
+        phi = theta[:, 2]
+        c, s = np.cos(phi), np.sin(phi)
+        local = nu[:, :2] @ self.point_jacobian.T  # P_r's rate in the platform frame
+        local_dot = nu_dot @ self.point_jacobian.T
+        omega = nu[:, :2] @ self.yaw_coefficients
+        rate = np.column_stack(
+            (c * local[:, 0] - s * local[:, 1], s * local[:, 0] + c * local[:, 1])
+        )
+        return np.column_stack((
+            c * local_dot[:, 0] - s * local_dot[:, 1] - omega * rate[:, 1],
+            s * local_dot[:, 0] + c * local_dot[:, 1] + omega * rate[:, 0],
+        ))  # fmt: skip
 
 
 def limit_excess(

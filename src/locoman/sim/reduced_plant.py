@@ -86,6 +86,13 @@ class ReducedPlant:
         q = self.dynamics.configuration(platform)
         return self.dynamics.reduced_acceleration(q, nu[:2], torques[:2])
 
+    def accelerations(self, theta: np.ndarray, nu: np.ndarray, torques: np.ndarray) -> np.ndarray:
+        """Return d nu/dt of the wheels for rows of states and torques (as :meth:`acceleration`)."""
+        batch = self.dynamics.reduced_accelerations(nu[:, :2], torques[:, :2])
+        if batch is not None:
+            return batch
+        return np.array([self.acceleration(*row) for row in zip(theta, nu, torques, strict=True)])
+
     def read_sensors(self) -> SensorReading:
         """Return the encoders, the arm's joints and the ideal pose sensor."""
         p = self.platform
