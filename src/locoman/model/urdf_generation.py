@@ -18,30 +18,21 @@ import math
 import os
 import tempfile
 import xml.etree.ElementTree as ET
-from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
 
 import pinocchio as pin
 
-from locoman.errors import ModelError, OutputError, ParameterError
+from locoman.errors import ModelError, OutputError
 
+from . import urdf_elements as xml
 from .parameters import LABMATE, PlatformParameters
+from .planar2 import PLANAR2, Planar2Parameters
 from .puma import PUMA560, DHLink, PumaParameters
 
-Vec = tuple[float, float, float]
-Shape = tuple[str, dict[str, str]]
-
-_ZERO: Vec = (0.0, 0.0, 0.0)
+Vec = xml.Vec
+Shape = xml.Shape
 _HALF_PI = 0.5 * math.pi
-
-_COLOURS: dict[str, tuple[float, float, float, float]] = {
-    "labmate_body": (0.42, 0.5, 0.62, 1.0),
-    "labmate_wheel": (0.08, 0.08, 0.08, 1.0),
-    "labmate_caster": (0.55, 0.55, 0.55, 1.0),
-    "arm_base": (0.8, 0.8, 0.82, 1.0),
-    "arm_link": (1.0, 0.5, 0.05, 1.0),
-}
 
 _HEADER = (
     '<?xml version="1.0"?>\n'
@@ -50,116 +41,6 @@ _HEADER = (
     "     see locoman.model.parameters; the arms' sources and assumed parts:\n"
     "     see locoman.model.puma and locoman.model.urdf_generation. -->\n"
 )
-
-
-@dataclass(frozen=True)
-class Planar2Parameters:
-    """The paper's planar 2-link arm (Fig. 1): two light links turning about vertical axes."""
-
-    link_lengths: tuple[float, float] = (0.30, 0.30)
-    """(L1, L2) [m]."""
-    link_mass: float = 0.5
-    """Mass of each link, a thin box along the link (assumed) [kg]."""
-    link_section: tuple[float, float] = (0.04, 0.02)
-    """Width and height of each link's box [m]."""
-    base_height: float = 0.05
-    """Height of joint 1 above the mounting face [m]."""
-    base_radius: float = 0.04
-    """Radius of the base cylinder [m]."""
-    base_mass: float = 0.5
-    """Mass of the base cylinder (assumed) [kg]."""
-    joint_limit: float = math.radians(170.0)
-    """Both joints move in [-limit, +limit]; contains the paper's (-45, +90) deg [rad]."""
-    effort: float = 10.0
-    """Joint torque limit (assumed) [N m]."""
-    velocity: float = 3.0
-    """Joint rate limit (assumed) [rad/s]."""
-
-    def __post_init__(self) -> None:
-        values = (*self.link_lengths, self.link_mass, *self.link_section, self.base_height)
-        values += (self.base_radius, self.base_mass, self.joint_limit, self.effort, self.velocity)
-        if not all(math.isfinite(v) and v > 0.0 for v in values):
-            raise ParameterError(f"planar 2-link parameters must be positive, got {self}")
-
-
-PLANAR2 = Planar2Parameters()
-
-
-def _fmt(values: tuple[float, ...]) -> str:
-    # 15 significant digits: exact for the decimal inputs, stable against last-bit
-    # round-off; adding 0.0 turns -0.0 into 0.0.
-    return " ".join(format(float(v) + 0.0, ".15g") for v in values)
-
-
-def _box(size: Vec) -> Shape:
-    return "box", {"size": _fmt(size)}
-
-
-def _cylinder(radius: float, length: float) -> Shape:
-    return "cylinder", {"radius": _fmt((radius,)), "length": _fmt((length,))}
-
-
-def _sphere(radius: float) -> Shape:
-    return "sphere", {"radius": _fmt((radius,))}
-
-
-def _moments(inertia: pin.Inertia) -> Vec:
-    diagonal = inertia.inertia.diagonal()
-    return (float(diagonal[0]), float(diagonal[1]), float(diagonal[2]))
-
-
-def _origin(element: ET.Element, xyz: Vec, rpy: Vec = _ZERO) -> None:
-    ET.SubElement(element, "origin", xyz=_fmt(xyz), rpy=_fmt(rpy))
-
-
-def _materials(robot: ET.Element, *names: str) -> None:
-    for name in names:
-        material = ET.SubElement(robot, "material", name=name)
-        ET.SubElement(material, "color", rgba=_fmt(_COLOURS[name]))
-
-
-def _link(robot: ET.Element, name: str) -> ET.Element:
-    return ET.SubElement(robot, "link", name=name)
-
-
-def _inertial(link: ET.Element, mass: float, com: Vec, moments: Vec, rpy: Vec = _ZERO) -> None:
-    inertial = ET.SubElement(link, "inertial")
-    _origin(inertial, com, rpy)
-    ET.SubElement(inertial, "mass", value=_fmt((mass,)))
-    ixx, iyy, izz = _fmt(moments).split()
-    ET.SubElement(inertial, "inertia", ixx=ixx, ixy="0", ixz="0", iyy=iyy, iyz="0", izz=izz)
-
-
-def _shape(link: ET.Element, shape: Shape, xyz: Vec, material: str, rpy: Vec = _ZERO) -> None:
-    kind, attributes = shape
-    for tag in ("visual", "collision"):
-        element = ET.SubElement(link, tag)
-        _origin(element, xyz, rpy)
-        ET.SubElement(ET.SubElement(element, "geometry"), kind, attributes)
-        if tag == "visual":
-            ET.SubElement(element, "material", name=material)
-
-
-def _joint(
-    robot: ET.Element,
-    name: str,
-    kind: str,
-    parent: str,
-    child: str,
-    xyz: Vec,
-    rpy: Vec = _ZERO,
-    limit: tuple[float, float, float, float] | None = None,
-    axis: Vec = (0.0, 0.0, 1.0),
-) -> None:
-    joint = ET.SubElement(robot, "joint", name=name, type=kind)
-    _origin(joint, xyz, rpy)
-    ET.SubElement(joint, "parent", link=parent)
-    ET.SubElement(joint, "child", link=child)
-    if kind != "fixed":
-        ET.SubElement(joint, "axis", xyz=_fmt(axis))
-    if limit is not None:
-        lower, upper, effort, velocity = _fmt(limit).split()
-        ET.SubElement(joint, "limit", lower=lower, upper=upper, effort=effort, velocity=velocity)
 
 
 def platform_tree(params: PlatformParameters = LABMATE) -> ET.Element:
@@ -172,23 +53,23 @@ def platform_tree(params: PlatformParameters = LABMATE) -> ET.Element:
     """
     b, r, d = params.half_track, params.wheel_radius, params.com_offset
     robot = ET.Element("robot", name="labmate")
-    _materials(robot, "labmate_body", "labmate_wheel", "labmate_caster")
-    base = _link(robot, "base_link")
+    xml.materials(robot, "labmate_body", "labmate_wheel", "labmate_caster")
+    base = xml.link(robot, "base_link")
     body_centre = (0.0, 0.0, params.body_center_height)
     body = pin.Inertia.FromBox(params.body_mass, *params.body_size)
-    _inertial(base, params.body_mass, body_centre, _moments(body))
-    _shape(base, _box(params.body_size), body_centre, "labmate_body")
+    xml.inertial(base, params.body_mass, body_centre, xml.moments(body))
+    xml.shape(base, xml.box(params.body_size), body_centre, "labmate_body")
     i_m, i_w = params.wheel_diameter_inertia, params.wheel_spin_inertia
     for side, joint, y in (
         ("right", params.right_wheel_joint, -b),
         ("left", params.left_wheel_joint, b),
     ):
-        wheel = _link(robot, f"{side}_wheel")
-        _inertial(wheel, params.wheel_mass, _ZERO, (i_m, i_w, i_m))
+        wheel = xml.link(robot, f"{side}_wheel")
+        xml.inertial(wheel, params.wheel_mass, xml.ZERO, (i_m, i_w, i_m))
         # A URDF cylinder's axis is its z: roll it onto the axle (y).
-        disk = _cylinder(r, params.wheel_thickness)
-        _shape(wheel, disk, _ZERO, "labmate_wheel", rpy=(_HALF_PI, 0.0, 0.0))
-        _joint(
+        disk = xml.cylinder(r, params.wheel_thickness)
+        xml.shape(wheel, disk, xml.ZERO, "labmate_wheel", rpy=(_HALF_PI, 0.0, 0.0))
+        xml.joint(
             robot, joint, "continuous", "base_link", wheel.get("name"), (-d, y, r), axis=(0, 1, 0)
         )
     robot.append(
@@ -196,29 +77,31 @@ def platform_tree(params: PlatformParameters = LABMATE) -> ET.Element:
     )
     cx, cy = params.caster_offset
     rho = params.caster_radius
-    caster = _moments(pin.Inertia.FromSphere(params.caster_mass, rho))
+    caster = xml.moments(pin.Inertia.FromSphere(params.caster_mass, rho))
     for name, x, y in (
         ("front_left", cx, cy),
         ("front_right", cx, -cy),
         ("rear_left", -cx, cy),
         ("rear_right", -cx, -cy),
     ):
-        link = _link(robot, f"caster_{name}")
-        _inertial(link, params.caster_mass, _ZERO, caster)
-        _shape(link, _sphere(rho), _ZERO, "labmate_caster")
-        _joint(robot, f"caster_{name}_joint", "fixed", "base_link", link.get("name"), (x, y, rho))
-    _link(robot, "arm_flange")
+        link = xml.link(robot, f"caster_{name}")
+        xml.inertial(link, params.caster_mass, xml.ZERO, caster)
+        xml.shape(link, xml.sphere(rho), xml.ZERO, "labmate_caster")
+        xml.joint(
+            robot, f"caster_{name}_joint", "fixed", "base_link", link.get("name"), (x, y, rho)
+        )
+    xml.link(robot, "arm_flange")
     flange = (params.flange_xy[0], params.flange_xy[1], params.body_top_height)
-    _joint(robot, "arm_flange_joint", "fixed", "base_link", "arm_flange", flange)
+    xml.joint(robot, "arm_flange_joint", "fixed", "base_link", "arm_flange", flange)
     return robot
 
 
 def _column(robot: ET.Element, name: str, mass: float, radius: float, height: float) -> None:
     """Add an arm's root link: a solid cylinder standing on the mounting face."""
-    link = _link(robot, name)
+    link = xml.link(robot, name)
     centre = (0.0, 0.0, 0.5 * height)
-    _inertial(link, mass, centre, _moments(pin.Inertia.FromCylinder(mass, radius, height)))
-    _shape(link, _cylinder(radius, height), centre, "arm_base")
+    xml.inertial(link, mass, centre, xml.moments(pin.Inertia.FromCylinder(mass, radius, height)))
+    xml.shape(link, xml.cylinder(radius, height), centre, "arm_base")
 
 
 def _in_link_frame(link: DHLink, point: Vec) -> Vec:
@@ -236,12 +119,12 @@ def _puma_shapes(arm: PumaParameters) -> tuple[tuple[Shape, Vec, Vec], ...]:
     """Rough link shapes (shape, xyz, rpy) in the URDF link frames, for display and collision."""
     l2, l3, l4 = arm.links[1], arm.links[2], arm.links[3]
     return (
-        (_cylinder(0.09, 0.24), (0.0, -0.06, 0.0), (_HALF_PI, 0.0, 0.0)),
-        (_box((l2.a + 0.17, 0.13, 0.09)), (0.5 * l2.a, 0.0, l2.com[2]), _ZERO),
-        (_box((0.08, 0.4, 0.08)), (l3.a, 0.16, l3.d), _ZERO),
-        (_cylinder(0.04, 0.08), (0.0, 0.0, l4.d - 0.08), _ZERO),
-        (_sphere(0.045), _ZERO, _ZERO),
-        (_cylinder(0.03, arm.tool_offset), (0.0, 0.0, 0.5 * arm.tool_offset), _ZERO),
+        (xml.cylinder(0.09, 0.24), (0.0, -0.06, 0.0), (_HALF_PI, 0.0, 0.0)),
+        (xml.box((l2.a + 0.17, 0.13, 0.09)), (0.5 * l2.a, 0.0, l2.com[2]), xml.ZERO),
+        (xml.box((0.08, 0.4, 0.08)), (l3.a, 0.16, l3.d), xml.ZERO),
+        (xml.cylinder(0.04, 0.08), (0.0, 0.0, l4.d - 0.08), xml.ZERO),
+        (xml.sphere(0.045), xml.ZERO, xml.ZERO),
+        (xml.cylinder(0.03, arm.tool_offset), (0.0, 0.0, 0.5 * arm.tool_offset), xml.ZERO),
     )
 
 
@@ -255,26 +138,26 @@ def puma_tree(arm: PumaParameters = PUMA560) -> ET.Element:
     ``arm.tool_offset`` along z6.
     """
     robot = ET.Element("robot", name="puma")
-    _materials(robot, "arm_base", "arm_link")
+    xml.materials(robot, "arm_base", "arm_link")
     _column(robot, "puma_base", arm.column_mass, arm.column_radius, arm.column_height)
-    parent, xyz, rpy = "puma_base", (0.0, 0.0, arm.column_height), _ZERO
+    parent, xyz, rpy = "puma_base", (0.0, 0.0, arm.column_height), xml.ZERO
     shapes = zip(arm.links, _puma_shapes(arm), strict=True)
     for i, (link, (shape, shape_xyz, shape_rpy)) in enumerate(shapes, start=1):
         name = f"puma_link_{i}"
-        element = _link(robot, name)
+        element = xml.link(robot, name)
         twist = (link.alpha, 0.0, 0.0)
-        _inertial(element, link.mass, _in_link_frame(link, link.com), link.inertia, twist)
-        _shape(element, shape, shape_xyz, "arm_link", shape_rpy)
+        xml.inertial(element, link.mass, _in_link_frame(link, link.com), link.inertia, twist)
+        xml.shape(element, shape, shape_xyz, "arm_link", shape_rpy)
         limit = (link.lower, link.upper, link.effort, link.velocity)
-        _joint(robot, f"puma_joint_{i}", "revolute", parent, name, xyz, rpy, limit)
-        parent, xyz, rpy = name, _in_link_frame(link, _ZERO), twist
+        xml.joint(robot, f"puma_joint_{i}", "revolute", parent, name, xyz, rpy, limit)
+        parent, xyz, rpy = name, _in_link_frame(link, xml.ZERO), twist
     wrist = arm.links[3]
-    _link(robot, "wrist_center")
-    dh_frame_4 = (_in_link_frame(wrist, _ZERO), (wrist.alpha, 0.0, 0.0))
-    _joint(robot, "wrist_center_joint", "fixed", "puma_link_4", "wrist_center", *dh_frame_4)
-    _link(robot, "tool")
+    xml.link(robot, "wrist_center")
+    dh_frame_4 = (_in_link_frame(wrist, xml.ZERO), (wrist.alpha, 0.0, 0.0))
+    xml.joint(robot, "wrist_center_joint", "fixed", "puma_link_4", "wrist_center", *dh_frame_4)
+    xml.link(robot, "tool")
     tool_xyz = _in_link_frame(arm.links[5], (0.0, 0.0, arm.tool_offset))
-    _joint(robot, "tool_joint", "fixed", parent, "tool", tool_xyz, rpy)
+    xml.joint(robot, "tool_joint", "fixed", parent, "tool", tool_xyz, rpy)
     return robot
 
 
@@ -285,22 +168,22 @@ def planar2_tree(arm: Planar2Parameters = PLANAR2) -> ET.Element:
     ``tool`` is at the end of link 2.
     """
     robot = ET.Element("robot", name="planar2")
-    _materials(robot, "arm_base", "arm_link")
+    xml.materials(robot, "arm_base", "arm_link")
     _column(robot, "planar2_base", arm.base_mass, arm.base_radius, arm.base_height)
     width, height = arm.link_section
     limit = (-arm.joint_limit, arm.joint_limit, arm.effort, arm.velocity)
     parent, xyz = "planar2_base", (0.0, 0.0, arm.base_height)
     for i, length in enumerate(arm.link_lengths, start=1):
         name = f"planar2_link_{i}"
-        element = _link(robot, name)
+        element = xml.link(robot, name)
         centre = (0.5 * length, 0.0, 0.5 * height)
         box = pin.Inertia.FromBox(arm.link_mass, length, width, height)
-        _inertial(element, arm.link_mass, centre, _moments(box))
-        _shape(element, _box((length, width, height)), centre, "arm_link")
-        _joint(robot, f"planar2_joint_{i}", "revolute", parent, name, xyz, limit=limit)
+        xml.inertial(element, arm.link_mass, centre, xml.moments(box))
+        xml.shape(element, xml.box((length, width, height)), centre, "arm_link")
+        xml.joint(robot, f"planar2_joint_{i}", "revolute", parent, name, xyz, limit=limit)
         parent, xyz = name, (length, 0.0, height)
-    _link(robot, "tool")
-    _joint(robot, "tool_joint", "fixed", parent, "tool", (arm.link_lengths[1], 0.0, 0.0))
+    xml.link(robot, "tool")
+    xml.joint(robot, "tool_joint", "fixed", parent, "tool", (arm.link_lengths[1], 0.0, 0.0))
     return robot
 
 
@@ -320,7 +203,7 @@ def mounted_tree(platform: ET.Element, arm: ET.Element, name: str) -> ET.Element
     robot = ET.Element("robot", name=name)
     for part in (platform, arm):
         robot.extend(copy.deepcopy(list(part)))
-    _joint(robot, "arm_mount_joint", "fixed", "arm_flange", _root_link(arm), _ZERO)
+    xml.joint(robot, "arm_mount_joint", "fixed", "arm_flange", _root_link(arm), xml.ZERO)
     return robot
 
 
