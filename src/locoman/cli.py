@@ -191,8 +191,17 @@ def _html_for(html: Path | None, name: str, several: bool) -> Path | None:
     return html.with_name(f"{html.stem}_{name}{html.suffix or '.html'}")
 
 
+def _print_tables(args: argparse.Namespace, rows: dict[str, dict]) -> None:
+    """Print the tracking table, and the pull/slip/odometry table of a physical run."""
+    from locoman.outputs.report import PHYSICS_TABLE, summary_table
+
+    print(summary_table(rows))
+    if args.plant == "mujoco" or args.operator == "pull" or args.odometry == "encoders":
+        print(summary_table(rows, PHYSICS_TABLE))
+
+
 def _cmd_reproduce(args: argparse.Namespace) -> int:
-    from locoman.outputs.report import check_output_dir, summary_table
+    from locoman.outputs.report import check_output_dir
 
     names = SCENARIOS if args.scenario == "all" else (args.scenario,)
     out = Path(args.out)
@@ -206,18 +215,16 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
         name: _run(args, "planar2", name, out / name, name, _html_for(html, name, several))
         for name in names
     }
-    print(summary_table(rows))
+    _print_tables(args, rows)
     print(f"results in {out}/<scenario>/ (metrics.json, timeseries.csv, figures)")
     return 0
 
 
 def _cmd_simulate(args: argparse.Namespace) -> int:
-    from locoman.outputs.report import summary_table
-
     name = Path(args.trajectory).stem if args.trajectory not in SCENARIOS else args.trajectory
     html = _check_html(args.html, args.force)
     row = _run(args, args.arm, args.trajectory, Path(args.out), name, html)
-    print(summary_table({name: row}))
+    _print_tables(args, {name: row})
     print(f"results in {args.out}/")
     return 0
 
@@ -370,14 +377,30 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+_OPTIONS = (
+    ("ee=FRAME", "--ee FRAME"),
+    ("wheel_radius=R", "--wheel-radius R"),
+    ("force=True", "--force"),
+    ("another out_dir", "another --out"),
+)
+"""How the library's parameter names read as this command's options."""
+
+
+def error_line(exc: LocomanError) -> str:
+    """Return the one line the CLI prints for ``exc``, in the words of its options."""
+    message = " ".join(str(exc).split())
+    for library, option in _OPTIONS:
+        message = message.replace(library, option)
+    return f"locoman: error: {message}"
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run the ``locoman`` command; return its exit status."""
     args = build_parser().parse_args(argv)
     try:
         return args.func(args)
     except LocomanError as exc:
-        message = " ".join(str(exc).split())
-        print(f"locoman: error: {message}", file=sys.stderr)
+        print(error_line(exc), file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print("locoman: interrupted", file=sys.stderr)

@@ -96,8 +96,12 @@ class ReferenceOutput:
         pin.computeJointJacobians(self.model, self.data, pin.neutral(self.model))
         pin.updateFramePlacements(self.model, self.data)
         local = pin.getFrameJacobian(self.model, self.data, self.frame_id, pin.LOCAL)
-        self._point_jacobian_rows = (local[:2] @ wheel_basis).tolist()  # P_r rate, platform frame
-        self._yaw_coefficients = (local[5] @ wheel_basis).tolist()  # heading rate
+        self.point_jacobian = local[:2] @ wheel_basis
+        """P_r's rate in the platform frame per wheel rate (2 x 2): Phi_local of eq. (34)."""
+        self.yaw_coefficients = local[5] @ wheel_basis
+        """The heading rate per wheel rate (2,)."""
+        self._point_jacobian_rows = self.point_jacobian.tolist()
+        self._yaw_coefficients = self.yaw_coefficients.tolist()
         self._reference_xy = self.reference_point.tolist()
         self._root_q = model.joints[1].idx_q
 
@@ -182,7 +186,7 @@ class LinearizingLaw:
 
     def torques(
         self, q: np.ndarray, nu: np.ndarray, output: tuple[float, ...], outer: tuple[float, float]
-    ) -> np.ndarray:
+    ) -> tuple[float, float]:
         """Return the wheel torques (tau_r, tau_l) [N m] that make d2y/dt2 = v (eqs. (39)-(40))."""
         ydx, ydy, omega, f00, f01, f10, f11 = output[2:]
         ox, oy = outer
@@ -194,7 +198,7 @@ class LinearizingLaw:
         (m00, m01), (m10, m11), (h0, h1) = self.dynamics.reduced_terms_floats(q, n0, n1)
         g0, g1 = m00 * u0 + m01 * u1 + h0, m10 * u0 + m11 * u1 + h1
         (e00, e01), (e10, e11) = self._input_rows
-        return np.array((e00 * g0 + e01 * g1, e10 * g0 + e11 * g1))  # eq. (39)
+        return e00 * g0 + e01 * g1, e10 * g0 + e11 * g1  # eq. (39)
 
     def evaluate(
         self,
@@ -209,7 +213,7 @@ class LinearizingLaw:
         outer = self.outer_loop.acceleration(output, y_desired, yd_desired, ydd_desired)
         f00, f01, f10, f11 = output[5:]
         return LawOutput(
-            self.torques(q, nu, output, outer),
+            np.array(self.torques(q, nu, output, outer)),
             np.array(output[:2]),
             np.array(output[2:4]),
             np.array(outer),

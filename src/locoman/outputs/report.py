@@ -168,12 +168,14 @@ def check_output_dir(out_dir: Path, force: bool) -> None:
     if out_dir.exists() or out_dir.is_symlink():
         if not out_dir.is_dir():
             raise OutputError(
-                f"output path '{out_dir}' exists and is not a directory; choose another --out"
+                f"output path '{out_dir}' exists and is not a directory; choose another out_dir",
+                parameter="out_dir",
             )
         if any(out_dir.iterdir()) and not force:
             raise OutputError(
-                f"output directory '{out_dir}' already exists and is not empty; pass --force "
-                "to replace it or choose another --out"
+                f"output directory '{out_dir}' already exists and is not empty; pass force=True "
+                "to replace it or choose another out_dir",
+                parameter="out_dir",
             )
     parent = out_dir.absolute().parent
     try:
@@ -260,10 +262,6 @@ def _swap_into_place(staging: Path, out_dir: Path) -> None:
     shutil.rmtree(holder, ignore_errors=True)
 
 
-def _slip(m: dict) -> float:
-    return max(m["wheel_slip_longitudinal_max_mps"], m["wheel_slip_lateral_max_mps"])
-
-
 _TABLE = (
     ("scenario", "", None),
     ("max err", "[mm]", lambda m: f"{1e3 * m['max_tracking_error_m']:.1f}"),
@@ -274,31 +272,40 @@ _TABLE = (
     ("min fwd vel", "[m/s]", lambda m: f"{m['min_forward_velocity_mps']:.4f}"),
     ("max |A v|", "[m/s]", lambda m: f"{m['max_constraint_violation']:.1e}"),
     ("holonomic drift", "[rad]", lambda m: f"{m['holonomic_drift_rad']:.1e}"),
-    ("pull rms/max", "[N]",
-     lambda m: f"{m['operator_force_rms_n']:.1f}/{m['operator_force_max_n']:.1f}"),
-    ("slip max", "[mm/s]", lambda m: f"{1e3 * _slip(m):.2f}"),
     ("wall", "[s]", lambda m: f"{m['wall_time_s']:.1f}"),
 )  # fmt: skip
 """Columns of :func:`summary_table`: title, unit, cell from a :func:`metrics` dict."""
 
+PHYSICS_TABLE = (
+    ("scenario", "", None),
+    ("pull rms/max", "[N]",
+     lambda m: f"{m['operator_force_rms_n']:.2f}/{m['operator_force_max_n']:.2f}"),
+    ("slip long/lat", "[mm/s]", lambda m: f"{1e3 * m['wheel_slip_longitudinal_max_mps']:.3g}/"
+                                          f"{1e3 * m['wheel_slip_lateral_max_mps']:.3g}"),
+    ("odometry error", "[mm]/[deg]", lambda m: f"{1e3 * m['odometry_error_final_m']:.3g}/"
+                                               f"{m['odometry_heading_error_final_deg']:.3g}"),
+)  # fmt: skip
+"""Columns of ``summary_table(rows, PHYSICS_TABLE)``: the operator's pull, slip, odometry."""
 
-def summary_table(rows: dict[str, dict]) -> str:
+
+def summary_table(rows: dict[str, dict], columns: tuple = _TABLE) -> str:
     """Return a plain-text table, one row per scenario, of the :func:`metrics` in ``rows``.
 
     Titles take two lines (name, unit) to keep the table within one screen; a
-    metric missing from a row is shown as ``-``.
+    metric missing from a row is shown as ``-``.  ``columns`` (title, unit, cell) default
+    to the tracking metrics; :data:`PHYSICS_TABLE` gives the pull, slip and odometry.
     """
     body = []
     for scenario, values in rows.items():
         cells = [scenario]
-        for _, _, cell in _TABLE[1:]:
+        for _, _, cell in columns[1:]:
             try:
                 cells.append(cell(values))
             except (KeyError, TypeError, ValueError):
                 cells.append("-")
         body.append(cells)
-    titles = [[title for title, _, _ in _TABLE], [unit for _, unit, _ in _TABLE]]
-    widths = [max(len(r[i]) for r in [*titles, *body]) for i in range(len(_TABLE))]
+    titles = [[title for title, _, _ in columns], [unit for _, unit, _ in columns]]
+    widths = [max(len(r[i]) for r in [*titles, *body]) for i in range(len(columns))]
 
     def line(cells: list[str]) -> str:
         first = cells[0].ljust(widths[0])
