@@ -24,6 +24,9 @@ from .reduced_plant import ReducedPlant
 PlantFactory = Callable[[object, MobileManipulator, ReferencePoint], Plant]
 ControllerFactory = Callable[[object, MobileManipulator, ReferencePoint], Controller]
 
+TORQUE_DRIVEN_ARMS = {"full", "mujoco"}
+"""Plants whose arm moves only under torques: someone (the QP, or the pulling operator and
+the free mode's gravity compensation) must hold it."""
 PLANTS: dict[str, PlantFactory] = {}
 """name -> factory(scenario, robot, reference) returning a plant."""
 CONTROLLERS: dict[str, ControllerFactory] = {}
@@ -46,7 +49,6 @@ def register_controller(name: str, factory: ControllerFactory) -> None:
 
 def _check(scenario) -> None:
     plant, controller = scenario.plant.kind, scenario.controller.kind
-    check_operator_physics(scenario)
     if plant not in PLANTS:
         raise ParameterError(f"unknown plant {plant!r}; the plants are: {', '.join(PLANTS)}")
     if controller not in CONTROLLERS:
@@ -59,6 +61,7 @@ def _check(scenario) -> None:
             f"the {controller} controller cannot run on the {plant} plant; "
             f"use the {' or '.join(fits)} plant"
         )
+    check_operator_physics(scenario)
 
 
 def check_operator_physics(scenario) -> None:
@@ -74,7 +77,7 @@ def check_operator_physics(scenario) -> None:
             "the reduced plant's arm is kinematic (it follows the hand exactly), so nothing "
             "can pull it; pull the full or the mujoco plant's arm"
         )
-    if p.operator == "path" and controller == "paper" and p.kind != "reduced":
+    if p.operator == "path" and controller == "paper" and p.kind in TORQUE_DRIVEN_ARMS:
         raise ParameterError(
             f"the paper controller drives the wheels only, and the {p.kind} plant's arm is "
             "torque-driven: with operator mode 'path' nothing would hold it; let the operator "
