@@ -193,7 +193,8 @@ def _html_for(html: Path | None, name: str, several: bool) -> Path | None:
 
 def _print_tables(args: argparse.Namespace, rows: dict[str, dict]) -> None:
     """Print the tracking table, and the pull/slip/odometry table of a physical run."""
-    from locoman.outputs.report import PHYSICS_TABLE, summary_table
+    from locoman.outputs.physics_report import PHYSICS_TABLE
+    from locoman.outputs.report import summary_table
 
     print(summary_table(rows))
     if args.plant == "mujoco" or args.operator == "pull" or args.odometry == "encoders":
@@ -241,25 +242,7 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     return 0
 
 
-def _add_run_options(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--delay", type=int, default=5, help="measurement delay [samples]")
-    parser.add_argument(
-        "--omega-n", type=float, default=2.0,
-        help="natural frequency of the outer loop for P_r [rad/s]",
-    )  # fmt: skip
-    parser.add_argument(
-        "--zeta", type=float, default=1.2, help="damping ratio of the outer loop for P_r"
-    )
-    parser.add_argument(
-        "--odometry", choices=("ideal", "encoders"), default="ideal",
-        help="the controller's pose: the ideal pose sensor, or dead reckoning from the wheels",
-    )  # fmt: skip
-    parser.add_argument(
-        "--plant", choices=("reduced", "full", "mujoco"),
-        help="reduced: platform dynamics + passive arm (paper); full: platform + arm; "
-        "mujoco: platform + arm in MuJoCo, wheels and casters on a floor (default: reduced "
-        "for the paper controller with --operator path, full otherwise)",
-    )  # fmt: skip
+def _add_physics_options(parser: argparse.ArgumentParser) -> None:
     physics = parser.add_argument_group("operator and contact physics (docs/physics.md)")
     physics.add_argument(
         "--operator", choices=("path", "pull"), default="path",
@@ -290,6 +273,28 @@ def _add_run_options(parser: argparse.ArgumentParser) -> None:
         "--mass-scale", type=float, default=1.0,
         help="scale the platform body's mass and inertia in the plant only (a model error)",
     )  # fmt: skip
+
+
+def _add_run_options(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--delay", type=int, default=5, help="measurement delay [samples]")
+    parser.add_argument(
+        "--omega-n", type=float, default=2.0,
+        help="natural frequency of the outer loop for P_r [rad/s]",
+    )  # fmt: skip
+    parser.add_argument(
+        "--zeta", type=float, default=1.2, help="damping ratio of the outer loop for P_r"
+    )
+    parser.add_argument(
+        "--odometry", choices=("ideal", "encoders"), default="ideal",
+        help="the controller's pose: the ideal pose sensor, or dead reckoning from the wheels",
+    )  # fmt: skip
+    parser.add_argument(
+        "--plant", choices=("reduced", "full", "mujoco"),
+        help="reduced: platform dynamics + passive arm (paper); full: platform + arm; "
+        "mujoco: platform + arm in MuJoCo, wheels and casters on a floor (default: reduced "
+        "for the paper controller with --operator path, full otherwise)",
+    )  # fmt: skip
+    _add_physics_options(parser)
     parser.add_argument("--window", type=int, default=20, help="smoothing window [samples]")
     parser.add_argument("--degree", type=int, default=2, help="smoothing polynomial degree")
     parser.add_argument(
