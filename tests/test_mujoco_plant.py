@@ -19,6 +19,7 @@ from locoman.model.urdf_generation import urdf_path
 from locoman.sim.mujoco_model import ContactSettings
 from locoman.sim.mujoco_plant import MujocoPlant
 from locoman.sim.operator_spring import OperatorSpring
+from locoman.sim.pinocchio_pull import PinocchioPull
 from locoman.sim.plant import OperatorAction, Plant
 
 PERIOD = 0.01
@@ -217,6 +218,30 @@ def test_operator_spring_is_the_generalized_force_j_transpose_f(rng):
     )[:3]
     generalized = velocity_map(plant, theta[2]).T @ plant.data.qfrc_actuator
     assert_close(generalized, jacobian.T @ force, 1e-9, "J^T F")
+
+
+def test_the_full_plant_feels_the_pull_mujoco_applies(rng):
+    """Same state, same hand: the full plant's generalized force S^T J^T F (Pinocchio) equals
+    S^T of MuJoCo's actuator force mapped to Pinocchio's coordinates, moving arm included."""
+    robot = cached_robot("puma")
+    spring = OperatorSpring(stiffness=500.0, damping=20.0)
+    plant = MujocoPlant(robot, period=PERIOD, operator="pull", spring=spring)
+    theta = random_coordinates(robot, rng)
+    plant.reset(theta)
+    S = robot.constraints.null_space_basis(None)
+    nu = rng.uniform(-0.5, 0.5, S.shape[1])
+    plant.data.qvel[:] = velocity_map(plant, theta[2]) @ (S @ nu)
+    q = robot.coordinates.to_configuration(theta)
+    hand = robot.frame_placement(q, robot.guided_frame_id).translation + (0.04, 0.03, -0.02)
+    hand_velocity = np.array([0.1, -0.05, 0.02])
+    action = _action(hand, hand_velocity)
+    plant.apply_operator(action)
+    mujoco.mj_forward(plant.model, plant.data)
+    mujoco_force = S.T @ (velocity_map(plant, theta[2]).T @ plant.data.qfrc_actuator)
+    pull = PinocchioPull(robot, robot.model, spring)
+    pull.start(action.targets(), PERIOD)
+    assert_close(pull(0.0, theta, nu), mujoco_force, 1e-9, "S^T J^T F")
+    assert_close(pull.force, plant.operator_force(), 1e-9, "the force itself")
 
 
 def test_operator_hand_moves_within_the_period():
