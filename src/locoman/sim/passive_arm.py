@@ -9,6 +9,8 @@ for the PUMA, the wrist centre from joints 1-3 with the wrist held).
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pinocchio as pin
 
@@ -51,6 +53,9 @@ class PassiveArm:
         pin.forwardKinematics(model, self.data, q)
         self.base_placement = self.data.oMi[1].actInv(self.data.oMi[j1])
         self.elbow_sign = 1.0 if self.initial[1] >= 0.0 else -1.0
+        rotation, origin = self.base_placement.rotation, self.base_placement.translation
+        self._base_rows = rotation.T[:2].tolist()  # platform frame -> joint 1 frame, x and y
+        self._base_origin = origin.tolist()
 
     def solve(self, theta: np.ndarray, target: np.ndarray, previous: np.ndarray) -> np.ndarray:
         """Return the arm joint values putting the guided point at ``target`` (world) [rad].
@@ -70,15 +75,19 @@ class PassiveArm:
         return arm
 
     def _solve_planar(self, theta: np.ndarray, target: np.ndarray) -> np.ndarray:
-        x, y, phi = theta[0], theta[1], theta[2]
-        c, s = np.cos(phi), np.sin(phi)
-        dx, dy = target[0] - x, target[1] - y
-        local = self.base_placement.actInv(np.array([c * dx + s * dy, -s * dx + c * dy, 0.0]))
+        # Python floats: this runs every period, and numpy's per-call overhead dominates it.
+        x, y, phi = theta[:3].tolist()
+        c, s = math.cos(phi), math.sin(phi)
+        dx, dy = float(target[0]) - x, float(target[1]) - y
+        px, py, pz = c * dx + s * dy - self._base_origin[0], -s * dx + c * dy, 0.0
+        py -= self._base_origin[1]
+        pz -= self._base_origin[2]
+        (a0, a1, a2), (b0, b1, b2) = self._base_rows
+        lx, ly = a0 * px + a1 * py + a2 * pz, b0 * px + b1 * py + b2 * pz
         l1, l2 = self.link1, self.link2
-        r2 = local[0] ** 2 + local[1] ** 2
-        cos2 = np.clip((r2 - l1**2 - l2**2) / (2.0 * l1 * l2), -1.0, 1.0)
-        t2 = self.elbow_sign * np.arccos(cos2)
-        t1 = np.arctan2(local[1], local[0]) - np.arctan2(l2 * np.sin(t2), l1 + l2 * np.cos(t2))
+        cos2 = min(1.0, max(-1.0, (lx * lx + ly * ly - l1 * l1 - l2 * l2) / (2.0 * l1 * l2)))
+        t2 = self.elbow_sign * math.acos(cos2)
+        t1 = math.atan2(ly, lx) - math.atan2(l2 * math.sin(t2), l1 + l2 * math.cos(t2))
         return np.array([t1, t2])
 
     def _solve_newton(
