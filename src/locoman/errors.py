@@ -33,6 +33,10 @@ class JointError(ModelError):
     """A joint named by the user does not exist or does not have the required kind."""
 
 
+class PackageError(ModelError):
+    """A ``package://`` mesh of a robot description cannot be found."""
+
+
 class InertiaError(ModelError):
     """A link's inertial parameters are not physically valid."""
 

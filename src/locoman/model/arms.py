@@ -8,6 +8,8 @@ Any other arm is given as a URDF path plus an end-effector frame.
 from __future__ import annotations
 
 import math
+import os
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -124,35 +126,36 @@ class ArmModels:
     collision: pin.GeometryModel
     visual: pin.GeometryModel
     source: str
+    notes: tuple[str, ...] = ()
+    """What loading noticed and accepted (massless frames, expanded xacro)."""
 
 
-def load_urdf_models(path: Path, root_joint: pin.JointModel | None = None) -> ArmModels:
-    """Return the model and geometry models of a URDF file, with locoman errors on bad input."""
+def load_urdf_models(
+    path: Path,
+    root_joint: pin.JointModel | None = None,
+    package_dirs: Mapping[str, str | os.PathLike[str]] | None = None,
+) -> ArmModels:
+    """Return the model and geometry models of a URDF file, with locoman errors on bad input.
+
+    :param package_dirs: {package: folder} for ``package://`` meshes (see
+        :mod:`locoman.model.packages`).
+    """
     from .inertia import check_urdf_inertials
+    from .urdf_source import parse_models, read_description
 
-    path = Path(path)
-    if not path.is_file():
-        raise ModelError(f"URDF file '{path}' does not exist; check the path")
-    check_urdf_inertials(path)
-    try:
-        if root_joint is None:
-            model = pin.buildModelFromUrdf(str(path))
-        else:
-            model = pin.buildModelFromUrdf(str(path), root_joint)
-        package_dirs = [str(path.parent)]
-        collision = pin.buildGeomFromUrdf(
-            model, str(path), pin.GeometryType.COLLISION, package_dirs=package_dirs
-        )
-        visual = pin.buildGeomFromUrdf(
-            model, str(path), pin.GeometryType.VISUAL, package_dirs=package_dirs
-        )
-    except (ValueError, RuntimeError) as exc:
-        first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
-        raise ModelError(
-            f"'{path}' is not a valid URDF model ({first}); check that it is well-formed XML "
-            "with a single root link and known joint types"
-        ) from None
-    return ArmModels(model, collision, visual, str(path))
+    description = read_description(path, package_dirs)
+    notes = check_urdf_inertials(path, description.root)
+    model, collision, visual = parse_models(description, root_joint)
+    return ArmModels(model, collision, visual, str(path), tuple(description.notes + notes))
+
+
+def is_description_path(arm: str | os.PathLike[str]) -> bool:
+    """Return True if ``arm`` names a file (URDF, xacro or XML) rather than a known arm."""
+    text = str(arm)
+    return isinstance(arm, os.PathLike) or text.lower().endswith(_SUFFIXES) or os.sep in text
+
+
+_SUFFIXES = (".urdf", ".xacro", ".xml")
 
 
 def load_arm(spec: ArmSpec) -> ArmModels:
@@ -186,4 +189,4 @@ def lock_joints(arm: ArmModels, names: tuple[str, ...]) -> ArmModels:
     model, (collision, visual) = pin.buildReducedModel(
         arm.model, [arm.collision, arm.visual], ids, pin.neutral(arm.model)
     )
-    return ArmModels(model, collision, visual, arm.source)
+    return ArmModels(model, collision, visual, arm.source, arm.notes)

@@ -1,0 +1,153 @@
+"""Read a robot description as Pinocchio will parse it, with locoman errors on bad input.
+
+:func:`read_description` expands a ``.xacro`` file, refuses a file that is not a
+URDF (an MJCF or SDF ``.xml``) and resolves every mesh to an absolute path
+(:mod:`locoman.model.packages`).  :func:`parse_models` builds the Pinocchio model
+and its geometry models from that text; the URDF parser prints its real reason
+for refusing a file on the process's standard error, so that stream is captured
+at the file-descriptor level and its gist goes into locoman's one-line message.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import sys
+import tempfile
+import xml.etree.ElementTree as ET
+from collections.abc import Iterator, Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import pinocchio as pin
+
+from locoman.errors import ModelError
+
+from .packages import PackageResolver
+
+_OTHER_FORMATS = {"mujoco": "an MJCF (MuJoCo) file", "sdf": "an SDF file"}
+
+
+@dataclass
+class Description:
+    """A URDF's text with meshes resolved, its parsed XML root and what was noticed."""
+
+    path: Path
+    xml: str
+    root: ET.Element
+    notes: list[str] = field(default_factory=list)
+
+
+def _expand_xacro(path: Path) -> str:
+    try:
+        import xacro
+    except ImportError:
+        raise ModelError(
+            f"'{path}' is a xacro file and the xacro package is not installed; install it "
+            f"(pip install xacro) or expand the file yourself (xacro {path.name} > robot.urdf)"
+        ) from None
+    try:
+        with captured_stderr() as lines:
+            return xacro.process_file(str(path)).toprettyxml(indent="  ")
+    except Exception as exc:  # xacro raises its own, ROS's and XML errors alike
+        gist = _gist(lines) or " ".join(str(exc).split()) or type(exc).__name__
+        raise ModelError(
+            f"'{path}' is a xacro file that could not be expanded ({gist}); expand it where its "
+            f"packages are installed (xacro {path.name} > robot.urdf) and load the result"
+        ) from None
+
+
+def _parse_xml(path: Path, text: str) -> ET.Element:
+    try:
+        root = ET.fromstring(text)
+    except ET.ParseError as exc:
+        raise ModelError(f"'{path}' is not well-formed XML ({exc}); fix the file") from None
+    if root.tag != "robot":
+        kind = _OTHER_FORMATS.get(root.tag, f"an XML file whose root element is <{root.tag}>")
+        raise ModelError(
+            f"'{path}' is {kind}, not a URDF (root element <robot>); give the robot's URDF file"
+        )
+    return root
+
+
+def read_description(
+    path: str | os.PathLike[str], package_dirs: Mapping[str, str | os.PathLike[str]] | None = None
+) -> Description:
+    """Return the description at ``path`` with xacro expanded and every mesh path resolved.
+
+    :raises ModelError: missing file, not XML, not a URDF, xacro failure.
+    :raises PackageError: a mesh that cannot be found (naming it and the package).
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise ModelError(f"URDF file '{path}' does not exist; check the path")
+    notes = []
+    if path.suffix == ".xacro":
+        text = _expand_xacro(path)
+        notes.append(f"note: expanded the xacro file '{path.name}'")
+    else:
+        text = path.read_text(encoding="utf-8", errors="replace")
+    root = _parse_xml(path, text)
+    resolver = PackageResolver(path, package_dirs)
+    for link in root.findall("link"):
+        for mesh in link.iter("mesh"):
+            filename = mesh.get("filename")
+            if filename:
+                mesh.set("filename", str(resolver.resolve(filename, f"link '{link.get('name')}'")))
+    return Description(path, ET.tostring(root, encoding="unicode"), root, notes)
+
+
+@contextlib.contextmanager
+def captured_stderr() -> Iterator[list[str]]:
+    """Yield a list that holds, on exit, the lines written to file descriptor 2 meanwhile."""
+    lines: list[str] = []
+    sys.stderr.flush()
+    saved = os.dup(2)
+    with tempfile.TemporaryFile(mode="w+b") as sink:
+        os.dup2(sink.fileno(), 2)
+        try:
+            yield lines
+        finally:
+            sys.stderr.flush()
+            os.dup2(saved, 2)
+            os.close(saved)
+            sink.seek(0)
+            lines += sink.read().decode("utf-8", "replace").splitlines()
+
+
+def _gist(lines: list[str]) -> str:
+    """Return the parser's error lines without its source locations, joined by '; '."""
+    kept = []
+    for line in lines:
+        text = line.strip()
+        if not text or text.startswith("at line"):
+            continue
+        text = text.removeprefix("Error:").strip()
+        if text and text not in kept and text != "joint xml is not initialized correctly":
+            kept.append(text)
+    return "; ".join(kept)
+
+
+def parse_models(
+    description: Description, root_joint: pin.JointModel | None = None
+) -> tuple[pin.Model, pin.GeometryModel, pin.GeometryModel]:
+    """Return (model, collision, visual) of ``description``, optionally under ``root_joint``.
+
+    :raises ModelError: naming the file and the parser's own reason.
+    """
+    xml = description.xml
+    try:
+        with captured_stderr() as lines:
+            if root_joint is None:
+                model = pin.buildModelFromXML(xml)
+            else:
+                model = pin.buildModelFromXML(xml, root_joint)
+            collision = pin.buildGeomFromUrdfString(model, xml, pin.GeometryType.COLLISION)
+            visual = pin.buildGeomFromUrdfString(model, xml, pin.GeometryType.VISUAL)
+    except (ValueError, RuntimeError) as exc:
+        gist = _gist(lines) or " ".join(str(exc).split()) or type(exc).__name__
+        raise ModelError(
+            f"'{description.path}' is not a valid URDF model ({gist}); fix the file (one root "
+            "link, unique joint and link names, known joint types, numbers where numbers go)"
+        ) from None
+    return model, collision, visual
