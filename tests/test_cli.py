@@ -13,7 +13,8 @@ import pytest
 from locoman import LABMATE
 from locoman.cli import main
 from locoman.errors import FrameError, InertiaError, JointError, ModelError
-from locoman.model.robot import load_robot, load_robot_urdf
+from locoman.model.robot import load_robot
+from locoman.model.robot_urdf import load_robot_urdf
 from locoman.model.urdf_generation import urdf_path
 
 WHEELS = [LABMATE.right_wheel_joint, LABMATE.left_wheel_joint]

@@ -78,13 +78,53 @@ def _cmd_info(args: argparse.Namespace) -> int:
 
 
 def _cmd_check_urdf(args: argparse.Namespace) -> int:
-    from locoman.model.robot import load_robot_urdf
+    from locoman.errors import ModelError
+    from locoman.model.packages import parse_package_dirs
+    from locoman.model.robot_urdf import load_robot_urdf
     from locoman.outputs.analysis import check_robot
 
-    robot = load_robot_urdf(args.path, tuple(args.wheels), args.ee, args.wheel_radius)
-    for line in check_robot(robot).lines():
+    dirs = parse_package_dirs(args.package_dir)
+    robot = load_robot_urdf(
+        args.path, tuple(args.wheels), args.ee, args.lock, dirs, args.wheel_radius
+    )
+    report = check_robot(robot)
+    for line in report.lines():
         print(line)
+    problems = report.problems()
+    if problems:
+        raise ModelError("; ".join(problems))
     return 0
+
+
+def _load_robot(args: argparse.Namespace, arm: str):
+    """Return the robot the command line names (own base with --robot, else ``arm``); print
+    what loading noticed."""
+    from locoman.errors import ParameterError
+    from locoman.model.arms import is_description_path
+    from locoman.model.packages import parse_package_dirs
+    from locoman.model.robot import load_robot
+
+    dirs = parse_package_dirs(getattr(args, "package_dir", None))
+    name = getattr(args, "robot", None)
+    if name is None:
+        robot = load_robot(arm, ee=getattr(args, "ee", None), package_dirs=dirs)
+    elif not is_description_path(name):
+        from locoman.model.robots import load_named_robot
+
+        robot = load_named_robot(name, args.ee, args.lock, dirs)
+    elif args.wheels is None:
+        raise ParameterError(f"--robot {name} needs its driving wheels: --wheels RIGHT LEFT")
+    else:
+        from locoman.model.robot_urdf import load_robot_urdf
+
+        robot = load_robot_urdf(name, tuple(args.wheels), args.ee, args.lock, dirs)
+    if name is not None and args.wheel_torque_limit is None and robot.wheel_effort_limit:
+        args.wheel_torque_limit = robot.wheel_effort_limit
+        print(f"note: wheel torques saturate at the description's effort limit "
+              f"{args.wheel_torque_limit:g} N m (--wheel-torque-limit to change)")  # fmt: skip
+    for note in robot.notes:
+        print(note)
+    return robot
 
 
 def scenario_from_args(args: argparse.Namespace, arm: str, trajectory: str):
@@ -154,6 +194,7 @@ def _run(
     from locoman.outputs.report import check_output_dir, metrics, write_outputs
     from locoman.sim.scenario import build, run
 
+    robot = _load_robot(args, arm)  # first: it may set the wheels' torque limit
     scenario = scenario_from_args(args, arm, trajectory)
     if scenario.controller.kind == "qp":
         from locoman.control.qp.solvers import check_solver
@@ -161,7 +202,7 @@ def _run(
         check_solver(scenario.controller.qp.solver)
     check_figure_settings(args.format, args.dpi)
     check_output_dir(out, args.force)
-    parts = build(scenario)
+    parts = build(scenario, robot=robot)
     result = run(parts, progress=Progress(label))
     write_outputs(
         result,
@@ -209,7 +250,11 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
 
     name = Path(args.trajectory).stem if args.trajectory not in SCENARIOS else args.trajectory
     html = _check_html(args.html, args.force)
-    row = _run(args, args.arm, args.trajectory, Path(args.out), name, html)
+    if args.robot is not None and args.arm is not None:
+        from locoman.errors import ParameterError
+
+        raise ParameterError("give either --arm (mounted on the LABMATE) or --robot, not both")
+    row = _run(args, args.arm or "planar2", args.trajectory, Path(args.out), name, html)
     print(summary_table({name: row}))
     print(f"results in {args.out}/")
     return 0
@@ -289,6 +334,25 @@ def _add_run_options(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--force", action="store_true", help="replace existing results")
 
 
+_ROBOT_HELP = "a robot with its own base: a name (tiago) or a URDF/xacro path (with --wheels)"
+
+
+def _add_robot_options(parser: argparse.ArgumentParser, wheels: bool = True) -> None:
+    if wheels:
+        parser.add_argument(
+            "--wheels", nargs=2, metavar=("RIGHT_JOINT", "LEFT_JOINT"),
+            help="driving-wheel joints of --robot PATH",
+        )  # fmt: skip
+    parser.add_argument(
+        "--lock", nargs="+", default=[], metavar="JOINT",
+        help="joints to lock at neutral (others off the arm chain are locked and printed)",
+    )  # fmt: skip
+    parser.add_argument(
+        "--package-dir", action="append", metavar="NAME=DIR",
+        help="folder of a package:// package (repeatable)",
+    )  # fmt: skip
+
+
 def build_parser() -> argparse.ArgumentParser:
     """Return the argument parser of the ``locoman`` command."""
     parser = _Parser(prog="locoman", description=__doc__.splitlines()[0])
@@ -302,18 +366,24 @@ def build_parser() -> argparse.ArgumentParser:
     check.add_argument("path", help="URDF file whose root link is the platform")
     check.add_argument("--wheels", nargs=2, metavar=("RIGHT_JOINT", "LEFT_JOINT"), required=True)
     check.add_argument("--ee", help="end-effector frame (default: the last frame)")
-    check.add_argument("--wheel-radius", type=float, help="wheel radius [m] if no cylinder")
+    check.add_argument("--wheel-radius", type=float, help="wheel radius [m] if no geometry")
+    _add_robot_options(check, wheels=False)
     check.set_defaults(func=_cmd_check_urdf)
 
     rep = sub.add_parser("reproduce", help="run the paper's section 5 simulations")
     rep.add_argument("--out", default="out/reproduce", help="output directory")
     rep.add_argument("--scenario", choices=(*SCENARIOS, "all"), default="all")
+    rep.add_argument("--robot", help=_ROBOT_HELP)
+    rep.add_argument("--ee", help="end-effector frame of --robot (default: printed rule)")
+    _add_robot_options(rep)
     _add_run_options(rep)
     rep.set_defaults(func=_cmd_reproduce)
 
     sim = sub.add_parser("simulate", help="one scenario with any arm")
-    sim.add_argument("--arm", default="planar2", help="arm name or URDF path")
-    sim.add_argument("--ee", help="end-effector frame (required with a URDF path)")
+    sim.add_argument("--arm", help="arm on the LABMATE: name or URDF path (default planar2)")
+    sim.add_argument("--robot", help=_ROBOT_HELP)
+    sim.add_argument("--ee", help="end-effector frame (required with an arm URDF path)")
+    _add_robot_options(sim)
     sim.add_argument("--trajectory", default="line", help="line, slant, curve or PATH.csv")
     sim.add_argument("--duration", type=float, help="simulated time [s] (default 20)")
     sim.add_argument("--out", default="out/simulate", help="output directory")
@@ -341,6 +411,10 @@ _OPTIONS = (
     ("wheel_radius=R", "--wheel-radius R"),
     ("force=True", "--force"),
     ("another out_dir", "another --out"),
+    ("package_dirs['", "--package-dir "),
+    ("'] = DIR", "=DIR"),
+    ("lock=", "--lock "),
+    ("load_robot_urdf(PATH, wheels=(RIGHT, LEFT))", "--robot PATH --wheels RIGHT LEFT"),
 )
 """How the library's parameter names read as this command's options."""
 

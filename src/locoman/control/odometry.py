@@ -48,9 +48,12 @@ class EncoderOdometry:
     """
 
     def __init__(self, constraints: WheelConstraints) -> None:
-        self.radius = constraints.radius
-        self.half_track = constraints.half_track
+        # P_o's forward speed and the yaw rate per wheel rate, from S: (r/2, r/2) and
+        # (r/2b, -r/2b) when both wheels roll forward at positive rates, any axis sign otherwise.
+        basis = constraints.null_space_basis(None)
         self.axle = [float(v) for v in constraints.axle_midpoint[:2]]
+        self.forward = [float(v) for v in basis[0, :2] - self.axle[1] * basis[2, :2]]
+        self.turn = [float(v) for v in basis[2, :2]]
         self._pose: list[float] | None = None
         self._wheels: tuple[float, float] | None = None
 
@@ -69,8 +72,8 @@ class EncoderOdometry:
         right, left = reading.wheel_angles.tolist()
         if self._wheels is not None:
             dr, dl = right - self._wheels[0], left - self._wheels[1]
-            ds = 0.5 * self.radius * (dr + dl)
-            dphi = self.radius * (dr - dl) / (2.0 * self.half_track)
+            ds = self.forward[0] * dr + self.forward[1] * dl
+            dphi = self.turn[0] * dr + self.turn[1] * dl
             xo, yo, phi = self._pose
             mid = phi + 0.5 * dphi
             self._pose = [xo + ds * math.cos(mid), yo + ds * math.sin(mid), phi + dphi]

@@ -24,29 +24,15 @@ import scipy.linalg
 
 from locoman.errors import JointError
 
+from .joints import joint_axis
+from .wheels import check_wheel_joint
+
 _EZ = np.array([0.0, 0.0, 1.0])
 _LWA = pin.LOCAL_WORLD_ALIGNED
 
 
 def _skew(p: np.ndarray) -> np.ndarray:
     return np.array([[0.0, -p[2], p[1]], [p[2], 0.0, -p[0]], [-p[1], p[0], 0.0]])
-
-
-def joint_axis(model: pin.Model, jid: int) -> np.ndarray:
-    """Return the unit rotation axis of a one-dof revolute/continuous joint in its own frame."""
-    motion = model.joints[jid].shortname()
-    for suffix, axis in (("X", 0), ("Y", 1), ("Z", 2)):
-        if motion in (f"JointModelR{suffix}", f"JointModelRUB{suffix}"):
-            e = np.zeros(3)
-            e[axis] = 1.0
-            return e
-    if motion in ("JointModelRevoluteUnaligned", "JointModelRevoluteUnboundedUnaligned"):
-        axis = np.array(model.joints[jid].extract().axis, dtype=float)
-        return axis / np.linalg.norm(axis)
-    raise JointError(
-        f"wheel joint '{model.names[jid]}' is a {motion}; a driving wheel must be a revolute or "
-        "continuous joint"
-    )
 
 
 class WheelConstraints:
@@ -57,6 +43,8 @@ class WheelConstraints:
     :param left_joint: name of the left driving wheel's joint.
     :param radius: wheel radius [m].
     :param centres: wheel centres in each wheel joint's frame [m] (default: joint origins).
+    :param axes: wheel axles in each wheel joint's frame (default: the joints' own axes); the
+        loader passes the two axles made exactly coaxial (:mod:`locoman.model.wheels`).
     """
 
     def __init__(
@@ -66,27 +54,17 @@ class WheelConstraints:
         left_joint: str,
         radius: float,
         centres: tuple[np.ndarray, np.ndarray] | None = None,
+        axes: tuple[np.ndarray, np.ndarray] | None = None,
     ) -> None:
         if model.njoints < 2 or model.joints[1].shortname() != "JointModelPlanar":
             raise JointError("the model's first joint must be the planar root joint")
         self.model = model
         self.data = model.createData()
         self.radius = float(radius)
-        self.wheel_ids: list[int] = []
-        for name in (right_joint, left_joint):
-            if not model.existJointName(name):
-                names = [model.names[j] for j in range(2, model.njoints)]
-                raise JointError(f"no wheel joint '{name}' in the model; joints are: {names}")
-            jid = model.getJointId(name)
-            if model.joints[jid].nv != 1:
-                raise JointError(f"wheel joint '{name}' must have one degree of freedom")
-            if model.parents[jid] != 1:
-                raise JointError(
-                    f"wheel joint '{name}' hangs on '{model.names[model.parents[jid]]}'; a "
-                    "driving wheel must be mounted directly on the platform (the root body)"
-                )
-            self.wheel_ids.append(jid)
-        self.axes = [joint_axis(model, j) for j in self.wheel_ids]
+        self.wheel_ids = [check_wheel_joint(model, name) for name in (right_joint, left_joint)]
+        if axes is None:
+            axes = tuple(joint_axis(model, j) for j in self.wheel_ids)
+        self.axes = [np.asarray(a, dtype=float) for a in axes]
         if centres is None:
             centres = (np.zeros(3), np.zeros(3))
         self.centres = [np.asarray(c, dtype=float) for c in centres]
@@ -125,6 +103,14 @@ class WheelConstraints:
             raise JointError(f"the axle of '{right}' and '{left}' is not horizontal")
         self.half_track = 0.5 * float(np.linalg.norm(gap))
         self.axle_midpoint = 0.5 * (centres[0] + centres[1])
+
+    @property
+    def heading_rates(self) -> np.ndarray:
+        """Return (dphi/dtheta_r, dphi/dtheta_l): phi = c_r theta_r + c_l theta_l + const.
+
+        For wheels that roll forward at positive rates, (c, -c) with c = r / 2b (eq. (25)).
+        """
+        return self._s[2, :2].copy()
 
     @property
     def rank(self) -> int:

@@ -275,6 +275,6 @@ def platform_dynamics_for(
         )
     constraints = WheelConstraints(
         model, robot.right_wheel, robot.left_wheel, robot.wheel_radius,
-        tuple(robot.constraints.centres),
+        tuple(robot.constraints.centres), tuple(robot.constraints.axes),
     )  # fmt: skip
     return PlatformDynamics(model, constraints)

@@ -1,8 +1,10 @@
 """The arm's preferred configuration and the reference point P_r it defines (section 4).
 
 The preferred configuration maximizes the manipulability ``w`` of the guided
-point within the joint limits; for the paper's planar arm it is the declared
-theta1 = -45 deg, theta2 = +90 deg.  The reference point is the guided point's
+point within the joint limits less :data:`LIMIT_MARGIN` (so that a controller
+that keeps that margin can start there); for the paper's planar arm it is the
+declared theta1 = -45 deg, theta2 = +90 deg.  Prismatic joints (a torso lift)
+take part like the others, in metres.  The reference point is the guided point's
 horizontal position at that configuration, in the platform frame: eqs.
 (46)-(47), generalized to spatial arms.
 """
@@ -15,10 +17,16 @@ import numpy as np
 import pinocchio as pin
 import scipy.optimize
 
-from locoman.errors import SingularityError
+from locoman.errors import ParameterError, SingularityError
 
-from .constraints import joint_axis
+from .joints import joint_motion
 from .robot import MobileManipulator
+
+LIMIT_MARGIN = 0.01
+"""Distance kept from each joint limit [rad, or m for a prismatic joint]; the QP's default."""
+
+AXLE_CLEARANCE = 0.01
+"""[m] P_r closer than this to the wheel axle makes the decoupling matrix (34) near-singular."""
 
 
 @dataclass(frozen=True)
@@ -26,7 +34,7 @@ class ReferencePoint:
     """The preferred arm configuration and the reference point it defines."""
 
     arm_configuration: np.ndarray
-    """Preferred arm joint values [rad], in the order of ``robot.arm_joints``."""
+    """Preferred arm joint values [rad; m if prismatic], in the order of ``robot.arm_joints``."""
     position_platform: np.ndarray
     """(x_r^c, y_r^c): P_r in the platform frame [m] (eqs. (46)-(47))."""
     height: float
@@ -42,15 +50,25 @@ def arm_configuration(robot: MobileManipulator, arm: np.ndarray) -> np.ndarray:
     return robot.coordinates.to_configuration(theta)
 
 
-def _finite_limits(robot: MobileManipulator) -> tuple[np.ndarray, np.ndarray]:
+def _finite_limits(robot: MobileManipulator, margin: float) -> tuple[np.ndarray, np.ndarray]:
+    """Return the search box: the limits less ``margin`` (pi for unbounded joints)."""
     lo, hi = robot.arm_limits()
-    return np.where(np.isfinite(lo), lo, -np.pi), np.where(np.isfinite(hi), hi, np.pi)
+    lo = np.where(np.isfinite(lo), lo + margin, -np.pi)
+    hi = np.where(np.isfinite(hi), hi - margin, np.pi)
+    narrow = np.flatnonzero(lo > hi)
+    if len(narrow):
+        name = robot.arm_joints[narrow[0]]
+        raise ParameterError(
+            f"joint '{name}' of {robot.source}: its range is narrower than twice the margin "
+            f"{margin:g} kept from each limit; widen its limits or lock it"
+        )
+    return lo, hi
 
 
 def preferred_configuration(
-    robot: MobileManipulator, starts: int = 12, seed: int = 0
+    robot: MobileManipulator, starts: int = 12, seed: int = 0, margin: float = LIMIT_MARGIN
 ) -> tuple[np.ndarray, float]:
-    """Return (arm joint values [rad], w) maximizing w within the joint limits.
+    """Return (arm joint values [rad; m], w) maximizing w within the limits less ``margin``.
 
     A declared preference (planar2) is returned as is.  Otherwise L-BFGS-B with
     the analytic gradient runs from the neutral configuration and ``starts``
@@ -65,7 +83,7 @@ def preferred_configuration(
         arm = np.array(robot.preferred, dtype=float)
         return arm, manip.value(arm_configuration(robot, arm))
     k = robot.manipulability_joints
-    lo, hi = _finite_limits(robot)
+    lo, hi = _finite_limits(robot, margin)
     centre = np.clip(np.zeros(n), lo, hi)
 
     def negative(x: np.ndarray) -> tuple[float, np.ndarray]:
@@ -89,7 +107,7 @@ def preferred_configuration(
     arm[:k] = best.x
     arm = _face_forward(robot, arm, lo, hi)
     wrapped = np.remainder(arm + np.pi, 2 * np.pi) - np.pi
-    arm = np.where((wrapped >= lo) & (wrapped <= hi), wrapped, arm)
+    arm = np.where((wrapped >= lo) & (wrapped <= hi) & ~robot.prismatic, wrapped, arm)
     return arm, manip.value(arm_configuration(robot, arm))
 
 
@@ -97,18 +115,22 @@ def _face_forward(
     robot: MobileManipulator, arm: np.ndarray, lo: np.ndarray, hi: np.ndarray
 ) -> np.ndarray:
     model = robot.model
-    first = model.getJointId(robot.arm_joints[0])
+    revolute = np.flatnonzero(~robot.prismatic)
+    if len(revolute) == 0:
+        return arm
+    index = int(revolute[0])
+    first = model.getJointId(robot.arm_joints[index])
     q = arm_configuration(robot, arm)
     pin.framesForwardKinematics(model, robot.data, q)
-    axis_world = robot.data.oMi[first].rotation @ joint_axis(model, first)
+    axis_world = robot.data.oMi[first].rotation @ joint_motion(model, first)[1]
     if abs(abs(axis_world[2]) - 1.0) > 1e-9:
         return arm
     origin = robot.data.oMi[first].translation
     point = robot.data.oMf[robot.guided_frame_id].translation
     bearing = np.arctan2(point[1] - origin[1], point[0] - origin[0])
     turned = arm.copy()
-    turned[0] = arm[0] - np.sign(axis_world[2]) * bearing
-    return turned if lo[0] <= turned[0] <= hi[0] else arm
+    turned[index] = arm[index] - np.sign(axis_world[2]) * bearing
+    return turned if lo[index] <= turned[index] <= hi[index] else arm
 
 
 def reference_point(robot: MobileManipulator) -> ReferencePoint:

@@ -1,29 +1,32 @@
 """Load a mobile manipulator: the platform with a planar root joint plus an arm at the flange.
 
 :func:`load_robot` mounts a named arm (or an arm URDF) on the platform generated
-from :class:`~locoman.model.parameters.PlatformParameters`; :func:`load_robot_urdf`
-reads any differential-drive mobile manipulator from one URDF, given its wheel
-joints.  Both return a :class:`MobileManipulator` that owns the Pinocchio model
-and the derived pieces: coordinates, wheel constraints, the arm's joints.
+from :class:`~locoman.model.parameters.PlatformParameters`;
+:func:`locoman.model.robot_urdf.load_robot_urdf` reads a whole mobile manipulator
+with its own base.  Both return a :class:`MobileManipulator` that owns the
+Pinocchio model and the derived pieces: coordinates, wheel constraints, the arm's
+joints.
 """
 
 from __future__ import annotations
 
+import os
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 
-import coal
 import numpy as np
 import pinocchio as pin
 
-from locoman.errors import FrameError, JointError, ModelError
+from locoman.errors import FrameError, ModelError
 
-from .arms import ArmModels, ArmSpec, arm_spec, load_arm, load_urdf_models
+from .arms import ArmModels, ArmSpec, arm_spec, is_description_path, load_arm, load_urdf_models
 from .constraints import WheelConstraints
 from .coordinates import Coordinates
 from .inertia import check_model_inertias
 from .manipulability import Manipulability, Task
 from .parameters import LABMATE, PlatformParameters
+from .wheels import Axle, find_axle
 
 _FRAME_PREFERENCE = (pin.BODY, pin.OP_FRAME, pin.FIXED_JOINT, pin.JOINT, pin.SENSOR)
 
@@ -39,17 +42,6 @@ def resolve_frame(model: pin.Model, name: str, source: str = "the model") -> int
             parameter="ee",
         )
     return min(matches, key=lambda i: _FRAME_PREFERENCE.index(model.frames[i].type))
-
-
-def wheel_cylinder(
-    model: pin.Model, collision: pin.GeometryModel, joint: str
-) -> pin.GeometryObject | None:
-    """Return the first collision cylinder attached to ``joint`` (the wheel), or None."""
-    jid = model.getJointId(joint)
-    for obj in collision.geometryObjects:
-        if obj.parentJoint == jid and isinstance(obj.geometry, coal.Cylinder):
-            return obj
-    return None
 
 
 @dataclass
@@ -71,6 +63,10 @@ class MobileManipulator:
     manipulability_joints: int
     platform: PlatformParameters | None = None
     preferred: tuple[float, ...] | None = None
+    axle: Axle | None = None
+    """The checked driving axle (default: read from the model with ``wheel_radius``)."""
+    notes: tuple[str, ...] = ()
+    """What loading noticed, inferred or corrected, one line each."""
     data: pin.Data = field(init=False)
     coordinates: Coordinates = field(init=False)
     constraints: WheelConstraints = field(init=False)
@@ -79,9 +75,14 @@ class MobileManipulator:
         model = self.model
         self.data = model.createData()
         self.coordinates = Coordinates(model)
-        centres = tuple(self._wheel_centre(name) for name in (self.right_wheel, self.left_wheel))
+        if self.axle is None:
+            geometries = (self.collision_model, self.visual_model)
+            wheels = (self.right_wheel, self.left_wheel)
+            self.axle = find_axle(model, geometries, wheels, self.wheel_radius, self.source)
+        axle = self.axle
+        self.right_wheel, self.left_wheel, self.wheel_radius = axle.right, axle.left, axle.radius
         self.constraints = WheelConstraints(
-            model, self.right_wheel, self.left_wheel, self.wheel_radius, centres
+            model, axle.right, axle.left, axle.radius, axle.centres, axle.axes
         )
         if len(self.arm_joints) < 2:
             raise ModelError(
@@ -100,10 +101,20 @@ class MobileManipulator:
             model, self.guided_frame_id, self.arm_v[:k], self.task
         )
 
-    def _wheel_centre(self, joint: str) -> np.ndarray:
-        """Centre of the wheel's collision cylinder on the axle, in the joint frame (or 0)."""
-        cylinder = wheel_cylinder(self.model, self.collision_model, joint)
-        return np.zeros(3) if cylinder is None else np.array(cylinder.placement.translation)
+    @property
+    def prismatic(self) -> np.ndarray:
+        """Return a boolean per arm joint: True where it translates (values in metres)."""
+        from .joints import joint_motion
+
+        ids = [self.model.getJointId(n) for n in self.arm_joints]
+        return np.array([joint_motion(self.model, j)[0] == "prismatic" for j in ids], dtype=bool)
+
+    @property
+    def wheel_effort_limit(self) -> float | None:
+        """Return the driving wheels' torque limit from the description [N m], None if none."""
+        effort = np.array(self.model.effortLimit, dtype=float)[self.constraints.wheel_v]
+        bounded = effort[(effort > 0.0) & (effort < 1e300)]
+        return float(bounded.min()) if len(bounded) == 2 else None
 
     @property
     def n_arm(self) -> int:
@@ -115,7 +126,7 @@ class MobileManipulator:
         return self.coordinates.from_configuration(pin.neutral(self.model))
 
     def arm_limits(self) -> tuple[np.ndarray, np.ndarray]:
-        """Return (lower, upper) joint limits of the arm joints [rad or m] (inf if unbounded)."""
+        """Return (lower, upper) joint limits of the arm joints [rad; m if prismatic]."""
         lo, hi = [], []
         for name in self.arm_joints:
             j = self.model.joints[self.model.getJointId(name)]
@@ -182,6 +193,23 @@ def platform_models(platform: PlatformParameters = LABMATE) -> ArmModels:
     return ArmModels(model, collision, visual, "labmate (generated from PlatformParameters)")
 
 
+def _refuse_mobile_base(arm: ArmModels) -> None:
+    """Raise if an arm URDF has continuous joints on its root link: wheels of its own base."""
+    model = arm.model
+    wheels = [
+        model.names[j]
+        for j in range(1, model.njoints)
+        if model.parents[j] == 0 and model.joints[j].nq == 2 and model.joints[j].nv == 1
+    ]
+    if wheels:
+        raise ModelError(
+            f"'{arm.source}' looks like a whole mobile robot (continuous joints on its root link: "
+            f"{', '.join(wheels)}), not an arm to mount on the LABMATE; load it with its own base: "
+            "load_robot_urdf(PATH, wheels=(RIGHT, LEFT))",
+            parameter="arm",
+        )
+
+
 def _arm_joint_names(model: pin.Model) -> tuple[str, ...]:
     return tuple(model.names[j] for j in range(1, model.njoints))
 
@@ -192,6 +220,7 @@ def load_robot(
     platform: PlatformParameters = LABMATE,
     guided: str | None = None,
     mount: pin.SE3 | None = None,
+    package_dirs: Mapping[str, str | os.PathLike[str]] | None = None,
 ) -> MobileManipulator:
     """Return the platform with ``arm`` (a known name or a URDF path) mounted at its flange.
 
@@ -200,14 +229,16 @@ def load_robot(
     :param platform: platform parameters (default: the assumed LABMATE).
     :param guided: the frame the operator guides (default: the arm's, or ``ee``).
     :param mount: placement of the arm's root in the flange frame (default: identity).
+    :param package_dirs: {package: folder} for the arm URDF's ``package://`` meshes.
     """
-    if isinstance(arm, Path) or str(arm).lower().endswith(".urdf"):
+    if is_description_path(arm):
         if ee is None:
             raise FrameError(
                 f"arm URDF '{arm}' needs an end-effector frame: pass ee=FRAME", parameter="ee"
             )
         spec = ArmSpec(Path(arm).stem, f"arm from {arm}", ee, guided or ee, urdf="-")
-        arm_models = load_urdf_models(Path(arm))
+        arm_models = load_urdf_models(Path(arm), package_dirs=package_dirs)
+        _refuse_mobile_base(arm_models)
     else:
         spec = arm_spec(str(arm))
         arm_models = load_arm(spec)
@@ -215,7 +246,12 @@ def load_robot(
     ee_name = ee or spec.ee_frame
     guided_name = guided or (ee if ee else spec.guided_frame)
     for name in (ee_name, guided_name):
-        resolve_frame(arm_models.model, name, arm_models.source)
+        frame = arm_models.model.frames[resolve_frame(arm_models.model, name, arm_models.source)]
+        if frame.parentJoint == 0:
+            raise FrameError(
+                f"frame '{name}' of {arm_models.source} is not moved by any arm joint (it is "
+                "fixed to the arm's base); choose a frame on the arm's last link"
+            )
     base = platform_models(platform)
     renamed = _rename_for_mounting(arm_models, _names(base.model), spec.name)
     flange = base.model.getFrameId("arm_flange")
@@ -244,67 +280,5 @@ def load_robot(
         manipulability_joints=n_m,
         platform=platform,
         preferred=spec.preferred,
-    )
-
-
-def _cylinder_radius(models: ArmModels, joint: str) -> float | None:
-    cylinder = wheel_cylinder(models.model, models.collision, joint)
-    return None if cylinder is None else float(cylinder.geometry.radius)
-
-
-def load_robot_urdf(
-    path: str | Path,
-    wheels: tuple[str, str],
-    ee: str | None = None,
-    wheel_radius: float | None = None,
-    task: Task = "translational",
-) -> MobileManipulator:
-    """Return a mobile manipulator read from one URDF whose root link is the platform.
-
-    :param path: URDF file; the planar base motion is added as the root joint.
-    :param wheels: (right, left) driving-wheel joint names.
-    :param ee: end-effector frame (default: the last frame on the longest joint chain).
-    :param wheel_radius: wheel radius [m] (default: read from the wheels' collision cylinders).
-    """
-    models = load_urdf_models(Path(path), pin.JointModelPlanar())
-    model = models.model
-    check_model_inertias(model, str(path))
-    joints = [model.names[j] for j in range(2, model.njoints)]
-    for name in wheels:
-        if name not in joints:
-            raise JointError(
-                f"no wheel joint '{name}' in '{path}'; its joints are: {', '.join(joints)}"
-            )
-    if wheel_radius is None:
-        radii = [_cylinder_radius(models, w) for w in wheels]
-        if any(r is None for r in radii):
-            raise ModelError(
-                f"cannot read the wheel radius from '{path}': the wheels have no collision "
-                "cylinder; pass wheel_radius=R",
-                parameter="wheel_radius",
-            )
-        if abs(radii[0] - radii[1]) > 1e-9:
-            raise ModelError(f"the wheels of '{path}' have different radii {radii}")
-        wheel_radius = radii[0]
-    if ee is None:
-        depth = [len(model.supports[f.parentJoint]) for f in model.frames]
-        deepest = max(range(len(depth)), key=lambda i: (depth[i], i))
-        ee = model.frames[deepest].name
-    ee_id = resolve_frame(model, ee, str(path))
-    chain = [j for j in model.supports[model.frames[ee_id].parentJoint] if j > 1]
-    arm = tuple(model.names[j] for j in chain if model.names[j] not in wheels)
-    return MobileManipulator(
-        model=model,
-        collision_model=models.collision,
-        visual_model=models.visual,
-        source=str(path),
-        arm_name=Path(path).stem,
-        right_wheel=wheels[0],
-        left_wheel=wheels[1],
-        wheel_radius=float(wheel_radius),
-        ee_frame=ee,
-        guided_frame=ee,
-        task=task,
-        arm_joints=arm,
-        manipulability_joints=len(arm),
+        notes=arm_models.notes,
     )

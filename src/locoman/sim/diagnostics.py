@@ -44,7 +44,7 @@ class Diagnostics:
         output = ReferenceOutput(robot.model, self.S[:, :2], reference.position_platform)
         self.point_jacobian = output.point_jacobian
         self.yaw_coefficients = output.yaw_coefficients
-        self.c = cons.radius / (2.0 * cons.half_track)
+        self.c_r, self.c_l = cons.heading_rates  # (c, -c) for forward-rolling wheels, eq. (25)
         self.axle = np.asarray(cons.axle_midpoint[:2], dtype=float)
         self.wheels = list(cons.wheel_v)
         self.platform_v = [0, 1, 2, *self.wheels]
@@ -103,7 +103,9 @@ class Diagnostics:
             "constraint_violation": np.max(
                 np.abs(velocity @ self.robot.constraints.contact_matrix.T), axis=1
             ),
-            "holonomic": phi - self.c * (theta[:, self.wheels[0]] - theta[:, self.wheels[1]]),
+            "holonomic": phi
+            - self.c_r * theta[:, self.wheels[0]]
+            - self.c_l * theta[:, self.wheels[1]],
             "qp_failed": raw["qp_failed"],
             "constraint_residual": raw["constraint_residual"],
         }

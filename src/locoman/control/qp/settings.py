@@ -8,6 +8,7 @@ from dataclasses import dataclass, field, fields
 from locoman.control.platform_law import Gains
 from locoman.control.qp.tasks.task import check_weight
 from locoman.errors import ParameterError
+from locoman.model.reference import LIMIT_MARGIN
 
 from .solvers import check_solver
 
@@ -71,8 +72,9 @@ class QpSettings:
     """|theta_wheel_dot| bound [rad/s]; None: no bound."""
     position_horizon: float = 0.2
     """Braking look-ahead H of the joint position limits [s]."""
-    position_margin: float = 0.01
-    """Distance kept from each joint position limit [rad]."""
+    position_margin: float = LIMIT_MARGIN
+    """Distance kept from each joint position limit [rad; m if prismatic] (the preferred
+    configuration keeps the same, so the QP can start there)."""
     velocity_scale: float = 0.95
     """Fraction of the joint velocity limits the QP may command."""
     hold_arm: bool = False

@@ -1,0 +1,172 @@
+"""Load a whole mobile manipulator, with its own base, from one robot description.
+
+:func:`load_robot_urdf` reads the file (xacro, ``package://`` meshes, massless
+frames: :mod:`locoman.model.urdf_source`, :mod:`locoman.model.inertia`), adds the
+planar root joint under the root link, and splits the joints:
+
+- the two driving wheels, named by the user and checked by :mod:`locoman.model.wheels`;
+- the arm: every joint on the chain from the base to the end-effector frame,
+  revolute or prismatic (a torso lift is an arm joint like any other);
+- everything else (head, grippers, casters, suspension) is locked at its neutral
+  value, clipped into its limits, and reported; joints named in ``lock`` are locked
+  too, and further wheels on the base are refused unless locked explicitly.
+
+When no end-effector frame is given, :func:`default_ee_frame` picks one by a
+stated rule, which the notes print.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+from collections.abc import Iterable, Mapping
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+
+from locoman.errors import FrameError, JointError
+
+from .arms import load_urdf_models
+from .inertia import check_model_inertias
+from .manipulability import Task
+from .robot import MobileManipulator, resolve_frame
+from .wheels import find_axle, other_wheels
+
+_EE_WORDS = {"ee", "eef", "tool", "tcp", "effector", "grasp", "grasping"}
+_LINKS = (pin.BODY, pin.OP_FRAME)
+
+
+def _moving_joints(model: pin.Model, frame: int, skip: set[int]) -> list[int]:
+    return [j for j in model.supports[model.frames[frame].parentJoint] if j > 1 and j not in skip]
+
+
+def default_ee_frame(model: pin.Model, wheels: Iterable[str]) -> tuple[str, str]:
+    """Return (frame, the rule that chose it) for a robot whose ``--ee`` was not given.
+
+    The rule: among link frames whose name has a word ee, eef, tool, tcp, effector,
+    grasp or grasping (``arm_tool_link``, ``tool0``) and that at least two joints move,
+    the one moved by the most joints, the first in the file on a tie; without such a
+    name, the last frame on the longest chain of joints.
+    """
+    skip = {model.getJointId(w) for w in wheels if model.existJointName(w)}
+    links = [i for i, f in enumerate(model.frames) if f.type in _LINKS]
+    depth = {i: len(_moving_joints(model, i, skip)) for i in links}
+    named = [
+        i
+        for i in links
+        if depth[i] >= 2 and _EE_WORDS & set(re.split(r"[^a-z]+", model.frames[i].name.lower()))
+    ]
+    if named:
+        best = max(named, key=lambda i: (depth[i], -i))
+        return model.frames[best].name, "the tool-named link moved by the most joints"
+    best = max(links, key=lambda i: (depth[i], i))
+    return model.frames[best].name, "the last link on the longest chain of joints"
+
+
+def _lock_configuration(model: pin.Model) -> np.ndarray:
+    q = pin.neutral(model)
+    bounded = np.isfinite(model.lowerPositionLimit) & np.isfinite(model.upperPositionLimit)
+    q[bounded] = np.clip(q[bounded], model.lowerPositionLimit[bounded],
+                         model.upperPositionLimit[bounded])  # fmt: skip
+    return q
+
+
+def _check_joint_names(model: pin.Model, names: Iterable[str], what: str, path: Path) -> None:
+    joints = [model.names[j] for j in range(2, model.njoints)]
+    for name in names:
+        if name not in joints:
+            raise JointError(f"no {what} '{name}' in '{path}'; its joints are: {', '.join(joints)}")
+
+
+def _split_joints(
+    model: pin.Model, ee: str, wheels: tuple[str, str], lock: tuple[str, ...], path: Path
+) -> tuple[tuple[str, ...], list[str]]:
+    """Return (arm joints in chain order, joints locked by default)."""
+    ee_id = resolve_frame(model, ee, f"'{path}'")
+    skip = {model.getJointId(w) for w in wheels}
+    chain = [model.names[j] for j in _moving_joints(model, ee_id, skip)]
+    arm = tuple(name for name in chain if name not in lock)
+    if not arm:
+        raise FrameError(
+            f"frame '{ee}' of '{path}' is not moved by any arm joint (it is fixed to the "
+            "platform or a wheel); choose a frame on the arm's last link as ee=FRAME",
+            parameter="ee",
+        )
+    kept = set(arm) | set(wheels) | set(lock)
+    default = [model.names[j] for j in range(2, model.njoints) if model.names[j] not in kept]
+    return arm, default
+
+
+def load_robot_urdf(
+    path: str | os.PathLike[str],
+    wheels: tuple[str, str],
+    ee: str | None = None,
+    lock: Iterable[str] = (),
+    package_dirs: Mapping[str, str | os.PathLike[str]] | None = None,
+    wheel_radius: float | None = None,
+    task: Task = "translational",
+) -> MobileManipulator:
+    """Return the mobile manipulator of one URDF whose root link is the platform.
+
+    :param path: URDF or xacro file; the planar base motion is added as the root joint.
+    :param wheels: (right, left) driving-wheel joints (swapped ones are put right and noted).
+    :param ee: end-effector frame (default: :func:`default_ee_frame`, noted).
+    :param lock: joints to lock at neutral besides the default ones (e.g. extra wheels).
+    :param package_dirs: {package: folder} for ``package://`` meshes.
+    :param wheel_radius: wheel radius [m] (default: read from the wheels' geometry).
+    :param task: rows of the end effector's Jacobian that define the manipulability.
+    :raises ModelError: with a message naming the file, joint or frame and the fix.
+    """
+    path, lock = Path(path), tuple(lock)
+    models = load_urdf_models(path, pin.JointModelPlanar(), package_dirs)
+    model, notes = models.model, list(models.notes)
+    _check_joint_names(model, wheels, "wheel joint", path)
+    _check_joint_names(model, lock, "joint to lock", path)
+    if set(lock) & set(wheels):
+        raise JointError(f"the driving wheels {', '.join(wheels)} cannot be locked")
+    extra = [name for name in other_wheels(model, wheels) if name not in lock]
+    if extra:
+        raise JointError(
+            f"'{path}' is not a differential drive with two driving wheels: {', '.join(extra)} "
+            "are further wheel-like continuous joints on the base (or rollers on a wheel); "
+            f"lock them explicitly if they are passive: lock={' '.join(extra)}",
+            parameter="lock",
+        )
+    if ee is None:
+        ee, rule = default_ee_frame(model, wheels)
+        notes.append(f"note: end effector '{ee}' ({rule}); give another with ee=FRAME")
+    arm, default = _split_joints(model, ee, tuple(wheels), lock, path)
+    if default:
+        notes.append(
+            f"note: locked at neutral (neither wheels nor on the chain to '{ee}'): "
+            + ", ".join(default)
+        )
+    if lock:
+        notes.append("note: locked as asked: " + ", ".join(lock))
+    ids = [model.getJointId(name) for name in (*default, *lock)]
+    if ids:
+        model, (collision, visual) = pin.buildReducedModel(
+            model, [models.collision, models.visual], ids, _lock_configuration(model)
+        )
+    else:
+        collision, visual = models.collision, models.visual
+    check_model_inertias(model, str(path))
+    axle = find_axle(model, (collision, visual), tuple(wheels), wheel_radius, f"'{path}'")
+    return MobileManipulator(
+        model=model,
+        collision_model=collision,
+        visual_model=visual,
+        source=str(path),
+        arm_name=path.stem,
+        right_wheel=axle.right,
+        left_wheel=axle.left,
+        wheel_radius=axle.radius,
+        ee_frame=ee,
+        guided_frame=ee,
+        task=task,
+        arm_joints=arm,
+        manipulability_joints=len(arm),
+        axle=axle,
+        notes=tuple(notes) + axle.notes,
+    )

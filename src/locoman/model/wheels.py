@@ -1,0 +1,257 @@
+"""The two driving wheels of a differential drive, read and checked from a loaded model.
+
+:func:`find_axle` reads each wheel's centre and radius from its geometry (a
+collision cylinder or sphere, else a collision or visual mesh's extent along
+the axle, else the joint origin with a warning), checks that the two wheels
+share one horizontal axle along the platform's y axis within
+:data:`AXIS_TOLERANCE` and :data:`CENTRE_TOLERANCE`, puts the right wheel first
+(y < 0) and returns the axle made exactly coaxial, with what it measured.
+:func:`other_wheels` finds further wheel-like joints (a third driven wheel,
+mecanum rollers) that make a base something other than a differential drive.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import coal
+import numpy as np
+import pinocchio as pin
+
+from locoman.errors import JointError, ModelError
+
+from .joints import joint_motion
+
+AXIS_TOLERANCE = 1e-4
+"""[rad] Largest angle between the wheel axles, or of the axle to the platform's y axis."""
+
+CENTRE_TOLERANCE = 1e-4
+"""[m] Largest offset of a wheel centre from the common axle, or difference of radii."""
+
+MIN_WHEEL_RANGE = 2000.0 * np.pi
+"""[rad] A revolute wheel must be free for 1000 turns; finite limits make it no wheel."""
+
+_EY = np.array([0.0, 1.0, 0.0])
+
+
+@dataclass(frozen=True)
+class WheelGeometry:
+    """A wheel's centre on its axle [m, joint frame], its radius [m] and where they came from."""
+
+    centre: np.ndarray
+    radius: float | None
+    source: str
+
+
+@dataclass(frozen=True)
+class Axle:
+    """The driving wheels as the constraints use them: exactly coaxial, right wheel first."""
+
+    right: str
+    left: str
+    radius: float
+    centres: tuple[np.ndarray, np.ndarray]
+    """Wheel centres in each wheel joint's frame [m], moved onto the common axle."""
+    axes: tuple[np.ndarray, np.ndarray]
+    """Wheel axles in each wheel joint's frame, exactly along the platform's +-y."""
+    track: float
+    """2b: distance between the wheel centres [m]."""
+    misalignment: float
+    """Largest measured angle: between the axles, axle to horizontal, axle to y [rad]."""
+    offset: float
+    """Largest measured distance of a wheel centre from the common axle [m]."""
+    sources: tuple[str, str]
+    notes: tuple[str, ...] = field(default=())
+
+
+def _mesh_geometry(obj: pin.GeometryObject, axis: np.ndarray) -> tuple[np.ndarray, float]:
+    vertices = np.asarray(obj.geometry.vertices(), dtype=float)
+    points = vertices @ obj.placement.rotation.T + obj.placement.translation
+    along = points @ axis
+    centre = axis * 0.5 * (along.min() + along.max())
+    radial = points - np.outer(along, axis)
+    return centre, float(np.max(np.linalg.norm(radial, axis=1)))
+
+
+def _geometry_of(obj: pin.GeometryObject, axis: np.ndarray) -> WheelGeometry | None:
+    shape, centre = obj.geometry, np.array(obj.placement.translation)
+    if isinstance(shape, coal.Cylinder):
+        along = obj.placement.rotation[:, 2]
+        if np.linalg.norm(np.cross(along, axis)) <= AXIS_TOLERANCE:
+            return WheelGeometry(centre, float(shape.radius), "cylinder")
+        return None
+    if isinstance(shape, coal.Sphere):
+        return WheelGeometry(centre, float(shape.radius), "sphere")
+    if isinstance(shape, coal.BVHModelBase) and shape.num_vertices > 0:
+        return WheelGeometry(*_mesh_geometry(obj, axis), "mesh")
+    return None
+
+
+def wheel_geometry(
+    model: pin.Model,
+    geometries: tuple[pin.GeometryModel, pin.GeometryModel],
+    jid: int,
+    axis: np.ndarray,
+) -> WheelGeometry:
+    """Return the wheel's centre and radius from its collision, then visual, geometry.
+
+    Shapes attached to the wheel joint are tried in order: cylinder along the axle,
+    sphere, mesh (centre at the middle of its extent along the axle, radius its largest
+    distance from the axle).  Without any, the centre is the joint origin and the
+    radius unknown (``source`` says so).
+    """
+    for kind, geometry in zip(("collision", "visual"), geometries, strict=True):
+        for obj in geometry.geometryObjects:
+            if obj.parentJoint != jid:
+                continue
+            found = _geometry_of(obj, axis)
+            if found is not None:
+                return WheelGeometry(found.centre, found.radius, f"{kind} {found.source}")
+    return WheelGeometry(np.zeros(3), None, "joint origin")
+
+
+def check_wheel_joint(model: pin.Model, name: str) -> int:
+    """Return the id of wheel joint ``name`` after checking it can be a driving wheel:
+    one revolute degree of freedom without end, directly on the platform (joint 1)."""
+    joints = [model.names[j] for j in range(2, model.njoints)]
+    if not model.existJointName(name):
+        raise JointError(f"no wheel joint '{name}' in the model; joints are: {', '.join(joints)}")
+    jid = model.getJointId(name)
+    if model.parents[jid] != 1:
+        raise JointError(
+            f"wheel joint '{name}' hangs on '{model.names[model.parents[jid]]}'; a driving wheel "
+            "must be mounted directly on the platform (the root body)"
+        )
+    if model.joints[jid].nv != 1:
+        raise JointError(f"wheel joint '{name}' must have one degree of freedom")
+    kind = joint_motion(model, jid)[0]
+    if kind != "revolute":
+        raise JointError(
+            f"wheel joint '{name}' is {kind}; a driving wheel must be a revolute or continuous "
+            "joint"
+        )
+    joint = model.joints[jid]
+    if joint.nq == 1:
+        lo, hi = model.lowerPositionLimit[joint.idx_q], model.upperPositionLimit[joint.idx_q]
+        if hi - lo < MIN_WHEEL_RANGE:
+            raise JointError(
+                f"wheel joint '{name}' has position limits [{lo:.4g}, {hi:.4g}] rad; a driving "
+                'wheel turns without end: make it type="continuous" in the URDF'
+            )
+    return jid
+
+
+def _misalignment(axes: list[np.ndarray]) -> tuple[float, np.ndarray]:
+    a_r, a_l = axes
+    a_l = a_l if a_r @ a_l >= 0.0 else -a_l
+    between = float(np.arctan2(np.linalg.norm(np.cross(a_r, a_l)), a_r @ a_l))
+    common = (a_r + a_l) / np.linalg.norm(a_r + a_l)
+    common = common if common[1] >= 0.0 else -common
+    to_y = float(np.arctan2(np.linalg.norm(np.cross(common, _EY)), common @ _EY))
+    return max(between, to_y), common
+
+
+def find_axle(
+    model: pin.Model,
+    geometries: tuple[pin.GeometryModel, pin.GeometryModel],
+    wheels: tuple[str, str],
+    radius: float | None = None,
+    source: str = "the model",
+) -> Axle:
+    """Return the checked, exactly coaxial axle of ``wheels`` (given as right, left).
+
+    :param radius: wheel radius [m]; default: read from the wheels' geometry.
+    :raises JointError: not wheels, not coaxial, not along y, or finite limits.
+    :raises ModelError: no radius given and none in the geometry, or unequal radii.
+    """
+    ids = [check_wheel_joint(model, name) for name in wheels]
+    placements = [model.jointPlacements[j] for j in ids]
+    axes = [joint_motion(model, j)[1] for j in ids]
+    found = [wheel_geometry(model, geometries, j, a) for j, a in zip(ids, axes, strict=True)]
+    notes = [
+        f"warning: wheel '{name}' has no cylinder, sphere or mesh: its centre is taken at the "
+        "joint origin (the track may be wrong)"
+        for name, g in zip(wheels, found, strict=True)
+        if g.source == "joint origin"
+    ]
+    radius = _radius(wheels, found, radius, source)
+    base_axes = [p.rotation @ a for p, a in zip(placements, axes, strict=True)]
+    centres = [p.act(g.centre) for p, g in zip(placements, found, strict=True)]
+    angle, common = _misalignment(base_axes)
+    middle = 0.5 * (centres[0] + centres[1])
+    offset = max(float(np.linalg.norm(np.cross(c - middle, common))) for c in centres)
+    if angle > AXIS_TOLERANCE or offset > CENTRE_TOLERANCE:
+        raise JointError(
+            f"wheel joints '{wheels[0]}' and '{wheels[1]}' are not coaxial along the "
+            f"platform's y axis: misalignment {angle:.3g} rad (tolerance {AXIS_TOLERANCE:g}), "
+            f"centre offset {offset:.3g} m (tolerance {CENTRE_TOLERANCE:g}); a differential "
+            "drive needs both driving wheels on one horizontal axle, x forward"
+        )
+    if centres[0][1] > centres[1][1]:
+        notes.append(
+            f"note: '{wheels[0]}' is on the left (y = {centres[0][1]:+.4f} m) and '{wheels[1]}' "
+            "on the right: taken as right wheel first"
+        )
+        wheels, ids, placements, base_axes, found = (
+            tuple(reversed(x)) for x in (wheels, ids, placements, base_axes, found)
+        )
+        centres.reverse()
+    half = 0.5 * abs(centres[1][1] - centres[0][1])
+    ideal = [middle + s * half * _EY for s in (-1.0, 1.0)]
+    signs = [1.0 if a[1] >= 0.0 else -1.0 for a in base_axes]
+    notes += [
+        f"note: wheel '{name}' turns about -y: a positive rate drives it backwards"
+        for name, s in zip(wheels, signs, strict=True)
+        if s < 0.0
+    ]
+    return Axle(
+        right=wheels[0],
+        left=wheels[1],
+        radius=radius,
+        centres=tuple(p.actInv(c) for p, c in zip(placements, ideal, strict=True)),
+        axes=tuple(p.rotation.T @ (s * _EY) for p, s in zip(placements, signs, strict=True)),
+        track=2.0 * half,
+        misalignment=angle,
+        offset=offset,
+        sources=tuple(g.source for g in found),
+        notes=tuple(notes),
+    )
+
+
+def _radius(
+    wheels: tuple[str, str], found: list[WheelGeometry], radius: float | None, source: str
+) -> float:
+    if radius is not None:
+        if not (np.isfinite(radius) and radius > 0.0):
+            raise ModelError(f"wheel radius must be > 0 m, got {radius!r}")
+        return float(radius)
+    radii = [g.radius for g in found]
+    if any(r is None for r in radii):
+        missing = [n for n, r in zip(wheels, radii, strict=True) if r is None]
+        raise ModelError(
+            f"cannot read the wheel radius from {source}: wheel(s) {', '.join(missing)} have no "
+            "cylinder, sphere or mesh; give the radius [m] as wheel_radius=R",
+            parameter="wheel_radius",
+        )
+    if abs(radii[0] - radii[1]) > CENTRE_TOLERANCE:
+        raise ModelError(
+            f"the wheels of {source} have different radii {radii[0]:.6g} m and {radii[1]:.6g} m; "
+            "a differential drive needs equal wheels"
+        )
+    return float(0.5 * (radii[0] + radii[1]))
+
+
+def other_wheels(model: pin.Model, wheels: tuple[str, str]) -> list[str]:
+    """Return continuous joints that act as further wheels: on the base with a horizontal
+    axis (a third or fourth driven wheel) or on a driving wheel (mecanum rollers)."""
+    wheel_ids = {model.getJointId(w) for w in wheels if model.existJointName(w)}
+    found = []
+    for jid in range(2, model.njoints):
+        joint, parent = model.joints[jid], model.parents[jid]
+        if jid in wheel_ids or not (joint.nq == 2 and joint.nv == 1):
+            continue
+        axis = model.jointPlacements[jid].rotation @ joint_motion(model, jid)[1]
+        on_base = parent == 1 and abs(axis[2]) < np.cos(np.radians(10.0))
+        if on_base or parent in wheel_ids:
+            found.append(model.names[jid])
+    return found

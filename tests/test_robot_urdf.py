@@ -1,0 +1,256 @@
+"""Robots with their own base, one small URDF per quirk of published descriptions.
+
+Each case states the outcome: loads (with the note it must print), refuses (with the
+line it must give), or corrects (with a note).  Numbers are checked against the
+fixture's own construction (tests/robot_quirks.py): radius R, track 2 (B + W).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from conftest import assert_close
+from robot_quirks import B, R, W, write, write_wheel_stl
+
+from locoman.errors import FrameError, InertiaError, JointError, ModelError, PackageError
+from locoman.model.reference import LIMIT_MARGIN, preferred_configuration
+from locoman.model.robot import load_robot
+from locoman.model.robot_urdf import load_robot_urdf
+from locoman.model.wheels import AXIS_TOLERANCE
+
+WHEELS = ("wheel_right_joint", "wheel_left_joint")
+ARM = ("torso_lift_joint", "arm_1_joint", "arm_2_joint", "arm_3_joint")
+
+
+def load(folder, wheels=WHEELS, name="quirkbot.urdf", load_options=None, **quirks):
+    return load_robot_urdf(write(folder, name, **quirks), wheels, **(load_options or {}))
+
+
+def note(robot, *needles) -> str:
+    hits = [n for n in robot.notes if all(x in n for x in needles)]
+    assert len(hits) == 1, robot.notes
+    return hits[0]
+
+
+def test_the_base_robot_loads_with_its_frames_merged_and_its_head_locked(tmp_path):
+    robot = load(tmp_path)
+    assert robot.arm_joints == ARM
+    assert robot.prismatic.tolist() == [True, False, False, False]
+    assert robot.wheel_radius == pytest.approx(R, abs=1e-15)
+    assert_close(2 * robot.constraints.half_track, 2 * (B + W), 1e-12, "track from cylinders")
+    assert robot.axle.sources == ("collision cylinder", "collision cylinder")
+    note(robot, "taken as frames", "base_footprint", "arm_tool_link")
+    note(robot, "end effector 'arm_tool_link'", "tool-named")
+    note(robot, "locked at neutral", "head_joint")
+    assert not robot.model.existJointName("head_joint")
+    c = R / (2 * (B + W))
+    assert_close(robot.constraints.heading_rates, [c, -c], 1e-12, "phi = c (theta_r - theta_l)")
+
+
+def test_a_prismatic_torso_is_an_arm_joint_in_metres(tmp_path):
+    robot = load(tmp_path)
+    arm, w = preferred_configuration(robot)
+    lo, hi = robot.arm_limits()
+    assert (lo[0], hi[0]) == (0.0, 0.3)  # metres, as in the file
+    assert np.all(arm >= lo + LIMIT_MARGIN - 1e-12) and np.all(arm <= hi - LIMIT_MARGIN + 1e-12)
+    assert w > 0.01
+
+
+def test_a_negligible_link_with_rounded_moments_is_a_frame(tmp_path):
+    note(load(tmp_path, antenna=True), "taken as frames", "antenna_link")
+
+
+def test_a_real_body_with_an_invalid_inertia_is_refused_by_name(tmp_path):
+    bad = 'ixx="0.066" ixy="0" ixz="0" iyy="0.086" iyz="0" izz="0.0125"'
+    with pytest.raises(InertiaError, match="link 'arm_3_link'.*triangle inequality"):
+        load(tmp_path, elbow_inertia=bad)
+
+
+def test_a_start_on_a_joint_limit_moves_inside_by_the_margin(tmp_path):
+    free, _ = preferred_configuration(load(tmp_path))
+    bound = 0.5 * abs(free[3])  # w peaks at |elbow| = |free[3]|, so it is largest at a limit
+    robot = load(tmp_path, elbow_limits=(-bound, bound))
+    arm, _ = preferred_configuration(robot)
+    assert abs(abs(arm[3]) - (bound - LIMIT_MARGIN)) < 1e-6, arm
+
+
+def test_wheel_track_from_a_package_mesh_next_to_the_file(tmp_path):
+    write_wheel_stl(tmp_path / "quirkbot_meshes" / "meshes" / "wheel.stl")
+    robot = load(tmp_path, wheel_geometry="mesh")
+    assert robot.axle.sources == ("visual mesh", "visual mesh")
+    assert_close(robot.wheel_radius, R, 1e-7, "radius from the mesh (float32 vertices)")
+    assert_close(2 * robot.constraints.half_track, 2 * (B + W), 1e-7, "track from the mesh")
+
+
+def test_a_missing_package_names_the_mesh_and_the_way_to_give_it(tmp_path):
+    with pytest.raises(PackageError, match="package://quirkbot_meshes/meshes/wheel.stl") as err:
+        load(tmp_path, wheel_geometry="mesh")
+    assert "package 'quirkbot_meshes' not found" in str(err.value)
+    assert "package_dirs['quirkbot_meshes'] = DIR" in str(err.value)
+    assert err.value.parameter == "package_dirs"
+
+
+def test_package_folders_from_the_caller_and_from_ros_package_path(tmp_path, monkeypatch):
+    meshes = tmp_path / "elsewhere" / "quirkbot_meshes"
+    write_wheel_stl(meshes / "meshes" / "wheel.stl")
+    robot_dir = tmp_path / "robot"
+    robot_dir.mkdir()
+    path = write(robot_dir, wheel_geometry="mesh")
+    given = load_robot_urdf(path, WHEELS, package_dirs={"quirkbot_meshes": meshes})
+    assert given.axle.sources[0] == "visual mesh"
+    monkeypatch.setenv("ROS_PACKAGE_PATH", str(meshes.parent))
+    assert load_robot_urdf(path, WHEELS).axle.sources[0] == "visual mesh"
+    (meshes / "meshes" / "wheel.stl").unlink()
+    with pytest.raises(PackageError, match="wheel.stl.*does not exist"):
+        load_robot_urdf(path, WHEELS)
+
+
+def test_a_xacro_file_is_expanded_and_a_broken_one_refused(tmp_path):
+    text = (
+        write(tmp_path)
+        .read_text()
+        .replace(
+            '<robot name="quirkbot">',
+            '<robot name="quirkbot" xmlns:xacro="http://www.ros.org/wiki/xacro">'
+            '<xacro:property name="radius" value="0.1"/>',
+        )
+    )
+    text = text.replace(f'radius="{R}" length', 'radius="${radius}" length')
+    (tmp_path / "bot.urdf.xacro").write_text(text)
+    robot = load_robot_urdf(tmp_path / "bot.urdf.xacro", WHEELS)
+    assert robot.wheel_radius == pytest.approx(R)
+    note(robot, "expanded the xacro file")
+    (tmp_path / "broken.xacro").write_text(text.replace("${radius}", "${undefined_radius}"))
+    with pytest.raises(ModelError, match="xacro file that could not be expanded.*undefined"):
+        load_robot_urdf(tmp_path / "broken.xacro", WHEELS)
+
+
+def test_wheels_without_geometry_warn_and_need_a_radius(tmp_path):
+    with pytest.raises(ModelError, match="wheel_right_joint, wheel_left_joint have no") as err:
+        load(tmp_path, wheel_geometry="none")
+    assert err.value.parameter == "wheel_radius" and "wheel_radius=R" in str(err.value)
+    robot = load(tmp_path, wheel_geometry="none", load_options={"wheel_radius": R})
+    assert_close(2 * robot.constraints.half_track, 2 * B, 1e-12, "track from joint origins")
+    note(robot, "warning: wheel 'wheel_right_joint'", "joint origin")
+
+
+@pytest.mark.parametrize(
+    "quirks",
+    [
+        {"right_axis": "0 0 -1"},
+        {"wheel_rpy": "0 0 0", "right_axis": "0 -1 0", "left_axis": "0 1 0",
+         "wheel_geometry": "none"},
+    ],
+    ids=["flipped-in-wheel-frame", "unaligned-axis"],
+)  # fmt: skip
+def test_any_axis_direction_loads_and_keeps_the_rolling_sign(tmp_path, quirks):
+    options = {"wheel_radius": R} if quirks.get("wheel_geometry") == "none" else {}
+    robot = load(tmp_path, load_options=options, **quirks)
+    note(robot, "'wheel_right_joint' turns about -y")
+    track = 2 * robot.constraints.half_track
+    c = R / track  # the right wheel rolls backwards at a positive rate: phi = -c th_r - c th_l
+    assert_close(robot.constraints.heading_rates, [-c, -c], 1e-12, "heading rates")
+
+
+def test_a_rounded_rotation_is_accepted_and_measured(tmp_path):
+    robot = load(tmp_path, wheel_rpy="-1.5708 0 0")
+    assert_close(robot.axle.misalignment, abs(1.5708 - math.pi / 2), 1e-9, "misalignment")
+    with pytest.raises(JointError, match=r"not coaxial.*misalignment 0\.000796"):
+        load(tmp_path, wheel_rpy="-1.5700 0 0")
+    assert abs(1.57 - math.pi / 2) > AXIS_TOLERANCE
+
+
+def test_wheels_off_one_axle_are_refused_with_the_offset(tmp_path):
+    with pytest.raises(JointError, match="not coaxial.*centre offset 0.025 m"):
+        load(tmp_path, left_x=0.05)
+
+
+def test_swapped_wheels_are_corrected_with_a_note(tmp_path):
+    robot = load(tmp_path, wheels=WHEELS[::-1])
+    assert (robot.right_wheel, robot.left_wheel) == WHEELS
+    note(robot, "'wheel_left_joint' is on the left", "right wheel first")
+    assert robot.constraints.heading_rates[0] > 0.0
+
+
+def test_a_wheel_with_position_limits_is_refused(tmp_path):
+    with pytest.raises(JointError, match="'wheel_right_joint' has position limits.*continuous"):
+        load(tmp_path, right_kind="revolute", right_limits=(-0.1, 0.1))
+
+
+@pytest.mark.parametrize(
+    "quirks, extra",
+    [
+        ({"extra_wheels": 2}, ["extra_wheel_0_joint", "extra_wheel_1_joint"]),
+        ({"rollers": True}, ["roller_joint"]),
+    ],
+    ids=["four-wheels", "mecanum-roller"],
+)
+def test_further_wheels_are_refused_unless_locked(tmp_path, quirks, extra):
+    with pytest.raises(JointError, match="not a differential drive") as err:
+        load(tmp_path, **quirks)
+    assert all(name in str(err.value) for name in extra)
+    assert err.value.parameter == "lock" and "lock=" + " ".join(extra) in str(err.value)
+    robot = load(tmp_path, load_options={"lock": extra}, **quirks)
+    note(robot, "locked as asked", *extra)
+
+
+def test_a_wheel_on_a_suspension_joint_rides_on_it_locked(tmp_path):
+    robot = load(tmp_path, suspension=True)
+    note(robot, "locked at neutral", "suspension_joint")
+    assert_close(2 * robot.constraints.half_track, 2 * (B + W), 1e-12, "track")
+
+
+def test_end_effector_must_be_moved_by_the_arm(tmp_path):
+    with pytest.raises(FrameError, match="'base_link' of .*quirkbot.urdf' is not moved by any"):
+        load(tmp_path, load_options={"ee": "base_link"})
+    with pytest.raises(FrameError, match="no frame 'nope'"):
+        load(tmp_path, load_options={"ee": "nope"})
+
+
+def test_a_whole_robot_given_as_an_arm_is_refused(tmp_path):
+    with pytest.raises(ModelError, match="looks like a whole mobile robot") as err:
+        load_robot(write(tmp_path), ee="arm_tool_link")
+    assert "load_robot_urdf(PATH, wheels=(RIGHT, LEFT))" in str(err.value)
+
+
+@pytest.mark.parametrize("name", ["arm.xml", "arm.xacro", "sub/arm.urdf"])
+def test_a_path_given_as_an_arm_is_never_an_unknown_arm(tmp_path, name):
+    with pytest.raises(ModelError, match="does not exist"):
+        load_robot(str(tmp_path / name), ee="tool")
+
+
+BROKEN = {
+    "no robot element": ("<robot_x/>", "root element is <robot_x>"),
+    "mjcf": ("<mujoco model='m'/>", "an MJCF (MuJoCo) file, not a URDF"),
+    "duplicate joint": (
+        '<robot name="r"><link name="a"/><link name="b"/>'
+        '<joint name="j" type="fixed"><parent link="a"/><child link="b"/></joint>'
+        '<joint name="j" type="fixed"><parent link="a"/><child link="b"/></joint></robot>',
+        "joint 'j' is not unique",
+    ),
+    "two roots": ('<robot name="r"><link name="a"/><link name="b"/></robot>', "Two root links"),
+    "missing child": (
+        '<robot name="r"><link name="a"/><joint name="j" type="fixed"><parent link="a"/>'
+        '<child link="zz"/></joint></robot>',
+        "child link [zz] of joint [j] not found",
+    ),
+    "bad number": (
+        '<robot name="r"><link name="a"/><link name="b"/><joint name="j" type="fixed">'
+        '<origin xyz="0 abc 0"/><parent link="a"/><child link="b"/></joint></robot>',
+        "Unable to parse component [abc] to a double",
+    ),
+}
+
+
+@pytest.mark.parametrize("case", list(BROKEN))
+def test_the_parser_reason_is_in_the_one_line(tmp_path, capfd, case):
+    text, gist = BROKEN[case]
+    path = tmp_path / ("m.xml" if case == "mjcf" else "broken.urdf")
+    path.write_text(text)
+    with pytest.raises(ModelError) as err:
+        load_robot_urdf(path, WHEELS)
+    assert str(path) in str(err.value) and gist in str(err.value), str(err.value)
+    assert "at line" not in str(err.value)
+    assert capfd.readouterr().err == ""  # the parser's own lines were captured
