@@ -74,7 +74,28 @@ def _cmd_info(args: argparse.Namespace) -> int:
         for name, spec in ARMS.items():
             print(f"  {name:8s} {spec.summary}")
         print("  (locoman info --details loads each arm and prints w_max and P_r)")
+    _print_robots(args.details)
     return 0
+
+
+def _print_robots(details: bool) -> None:
+    """Print the robots with their own base (``--robot NAME``), loaded with ``details``."""
+    from locoman.model.robots import ROBOTS, load_named_robot
+
+    print("robots with their own base (--robot NAME):")
+    for name, spec in ROBOTS.items():
+        print(f"  {name:8s} {spec.summary}")
+        if details:
+            from locoman.model.reference import reference_point
+
+            robot = load_named_robot(name)
+            ref = reference_point(robot)
+            track = 2 * robot.constraints.half_track
+            print(
+                f"           r = {robot.wheel_radius:.4g} m, 2b = {track:.4g} m, "
+                f"{robot.n_arm} arm joints, w_max = {ref.manipulability:.4g}, P_r = "
+                f"({ref.position_platform[0]:.3f}, {ref.position_platform[1]:.3f}) m"
+            )
 
 
 def _cmd_check_urdf(args: argparse.Namespace) -> int:
@@ -365,7 +386,7 @@ def build_parser() -> argparse.ArgumentParser:
     check = sub.add_parser("check-urdf", help="consistency report of a mobile-manipulator URDF")
     check.add_argument("path", help="URDF file whose root link is the platform")
     check.add_argument("--wheels", nargs=2, metavar=("RIGHT_JOINT", "LEFT_JOINT"), required=True)
-    check.add_argument("--ee", help="end-effector frame (default: the last frame)")
+    check.add_argument("--ee", help="end-effector frame (default: printed rule)")
     check.add_argument("--wheel-radius", type=float, help="wheel radius [m] if no geometry")
     _add_robot_options(check, wheels=False)
     check.set_defaults(func=_cmd_check_urdf)
