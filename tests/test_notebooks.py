@@ -23,6 +23,7 @@ def test_there_are_notebooks():
         "01_reproduce_the_paper.ipynb",
         "02_swap_arms.ipynb",
         "03_whole_body_qp.ipynb",
+        "04_real_robots.ipynb",
     ]
 
 
