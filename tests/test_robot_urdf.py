@@ -202,6 +202,11 @@ def test_a_wheel_on_a_suspension_joint_rides_on_it_locked(tmp_path):
     assert_close(2 * robot.constraints.half_track, 2 * (B + W), 1e-12, "track")
 
 
+def test_a_fixed_wheel_is_named_as_fixed(tmp_path):
+    with pytest.raises(JointError, match="'caster_front_joint' is a fixed joint"):
+        load(tmp_path, wheels=("caster_front_joint", "wheel_left_joint"))
+
+
 def test_end_effector_must_be_moved_by_the_arm(tmp_path):
     with pytest.raises(FrameError, match="'base_link' of .*quirkbot.urdf' is not moved by any"):
         load(tmp_path, load_options={"ee": "base_link"})

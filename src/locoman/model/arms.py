@@ -128,6 +128,8 @@ class ArmModels:
     source: str
     notes: tuple[str, ...] = ()
     """What loading noticed and accepted (massless frames, expanded xacro)."""
+    fixed_joints: tuple[str, ...] = ()
+    """The description's fixed joints (Pinocchio merges them away)."""
 
 
 def load_urdf_models(
@@ -146,7 +148,9 @@ def load_urdf_models(
     description = read_description(path, package_dirs)
     notes = check_urdf_inertials(path, description.root)
     model, collision, visual = parse_models(description, root_joint)
-    return ArmModels(model, collision, visual, str(path), tuple(description.notes + notes))
+    fixed = tuple(j.get("name", "") for j in description.root.findall("joint")
+                  if j.get("type") == "fixed")  # fmt: skip
+    return ArmModels(model, collision, visual, str(path), tuple(description.notes + notes), fixed)
 
 
 def is_description_path(arm: str | os.PathLike[str]) -> bool:

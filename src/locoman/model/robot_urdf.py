@@ -72,9 +72,17 @@ def _lock_configuration(model: pin.Model) -> np.ndarray:
     return q
 
 
-def _check_joint_names(model: pin.Model, names: Iterable[str], what: str, path: Path) -> None:
+def _check_joint_names(
+    model: pin.Model, names: Iterable[str], what: str, path: Path, fixed: set[str]
+) -> None:
     joints = [model.names[j] for j in range(2, model.njoints)]
     for name in names:
+        if name in fixed:
+            raise JointError(
+                f"{what} '{name}' is a fixed joint in '{path}' (merged into its parent); a "
+                "driving wheel must be continuous, and a base modelled by virtual x, y, yaw "
+                f"joints is not a differential drive; its moving joints are: {', '.join(joints)}"
+            )
         if name not in joints:
             raise JointError(f"no {what} '{name}' in '{path}'; its joints are: {', '.join(joints)}")
 
@@ -121,8 +129,9 @@ def load_robot_urdf(
     path, lock = Path(path), tuple(lock)
     models = load_urdf_models(path, pin.JointModelPlanar(), package_dirs)
     model, notes = models.model, list(models.notes)
-    _check_joint_names(model, wheels, "wheel joint", path)
-    _check_joint_names(model, lock, "joint to lock", path)
+    fixed = set(models.fixed_joints)
+    _check_joint_names(model, wheels, "wheel joint", path, fixed)
+    _check_joint_names(model, lock, "joint to lock", path, fixed)
     if set(lock) & set(wheels):
         raise JointError(f"the driving wheels {', '.join(wheels)} cannot be locked")
     extra = [name for name in other_wheels(model, wheels) if name not in lock]
