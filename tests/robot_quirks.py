@@ -35,7 +35,7 @@ def link(name: str, mass: float | None = 1.0, inertia: str = ROD, extra: str = "
 def joint(name: str, kind: str, parent: str, child: str, xyz: str = "0 0 0", rpy: str = "0 0 0",
           axis: str = "0 0 1", limits: tuple[float, float] | None = None) -> str:  # fmt: skip
     limit = (
-        f'<limit lower="{limits[0]}" upper="{limits[1]}" effort="10" velocity="2"/>'
+        f'<limit lower="{limits[0]}" upper="{limits[1]}" effort="500" velocity="2"/>'
         if limits
         else '<limit effort="10" velocity="10"/>'
     )

@@ -7,6 +7,7 @@ fixture's own construction (tests/robot_quirks.py): radius R, track 2 (B + W).
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -259,3 +260,21 @@ def test_the_parser_reason_is_in_the_one_line(tmp_path, capfd, case):
     assert str(path) in str(err.value) and gist in str(err.value), str(err.value)
     assert "at line" not in str(err.value)
     assert capfd.readouterr().err == ""  # the parser's own lines were captured
+
+
+def test_a_prismatic_start_outside_the_qp_margin_is_named_in_metres(tmp_path):
+    from locoman.control.qp import QpSettings
+    from locoman.control.qp_controller import check_start
+    from locoman.errors import ParameterError
+    from locoman.model.reference import reference_point
+
+    robot = load(tmp_path)
+    ref = reference_point(robot)
+    on_limit = dataclasses.replace(ref, arm_configuration=np.r_[0.0, ref.arm_configuration[1:]])
+    expected = (
+        r"'torso_lift_joint' starts at 0\.0000 m, outside its limits \[0\.0000 m, 0\.3000 m\] "
+        r"less the QP's margin 0\.0100 m"
+    )
+    with pytest.raises(ParameterError, match=expected):
+        check_start(robot, on_limit, QpSettings(), 0.01)
+    check_start(robot, ref, QpSettings(), 0.01)  # locoman's own start passes

@@ -11,6 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from locoman.errors import ParameterError, SolverError
+from locoman.model.joints import joint_value_text
 from locoman.model.reference import ReferencePoint
 from locoman.model.robot import MobileManipulator
 
@@ -114,14 +115,14 @@ def check_start(
     """
     lower, upper = robot.arm_limits()
     margin = settings.position_margin
-    for name, value, lo, hi in zip(
-        robot.arm_joints, reference.arm_configuration, lower, upper, strict=True
+    for name, value, lo, hi, linear in zip(
+        robot.arm_joints, reference.arm_configuration, lower, upper, robot.prismatic, strict=True
     ):
         if not (lo + margin <= value <= hi - margin):
+            text = [joint_value_text(x, linear) for x in (value, lo, hi, margin)]
             raise ParameterError(
-                f"joint '{name}' starts at {np.degrees(value):.2f} deg, outside its limits "
-                f"[{np.degrees(lo):.2f}, {np.degrees(hi):.2f}] deg less the QP's margin "
-                f"{np.degrees(margin):.2f} deg: the QP is infeasible at the start; widen the "
+                f"joint '{name}' starts at {text[0]}, outside its limits [{text[1]}, {text[2]}] "
+                f"less the QP's margin {text[3]}: the QP is infeasible at the start; widen the "
                 "limits or start the arm inside them"
             )
     trial = build_controller(robot, reference, settings, period)

@@ -33,3 +33,8 @@ def joint_motion(model: pin.Model, jid: int) -> tuple[str, np.ndarray]:
 def joint_axis(model: pin.Model, jid: int) -> np.ndarray:
     """Return the unit axis of a one-dof joint in its own frame (rotation or translation)."""
     return joint_motion(model, jid)[1]
+
+
+def joint_value_text(value: float, prismatic: bool) -> str:
+    """Return a joint value for people: metres for a prismatic joint, degrees otherwise."""
+    return f"{value:.4f} m" if prismatic else f"{np.degrees(value):.2f} deg"

@@ -13,6 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from locoman.model.joints import joint_value_text
 from locoman.model.reference import (
     AXLE_CLEARANCE,
     ReferencePoint,
@@ -74,7 +75,7 @@ class ConsistencyReport:
         for name, value, linear in zip(
             self.arm_joints, self.reference.arm_configuration, self.prismatic, strict=True
         ):
-            parts.append(f"{name} {value:.4f} m" if linear else f"{name} {np.degrees(value):.1f}")
+            parts.append(f"{name} {joint_value_text(value, linear)}")
         return ", ".join(parts)
 
     def _holonomic(self) -> str:
@@ -101,7 +102,7 @@ class ConsistencyReport:
             f"(platform coordinates: 5) -> {5 - self.accessibility_dimension} holonomic",
             self._holonomic(),
             f"arm joints ({len(self.arm_joints)}): {', '.join(self.arm_joints)}",
-            "preferred arm configuration [deg; m if prismatic]: " + self._configuration(),
+            "preferred arm configuration: " + self._configuration(),
             f"maximal manipulability w_max: {ref.manipulability:.6g}",
             f"reference point P_r in the platform frame: ({ref.position_platform[0]:.4f}, "
             f"{ref.position_platform[1]:.4f}) m",
