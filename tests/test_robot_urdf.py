@@ -278,3 +278,12 @@ def test_a_prismatic_start_outside_the_qp_margin_is_named_in_metres(tmp_path):
     with pytest.raises(ParameterError, match=expected):
         check_start(robot, on_limit, QpSettings(), 0.01)
     check_start(robot, ref, QpSettings(), 0.01)  # locoman's own start passes
+
+
+def test_a_reference_point_near_the_axle_is_refused_before_any_run(tmp_path):
+    from locoman.errors import SingularityError
+    from locoman.model.reference import reference_point
+
+    robot = load(tmp_path, head_x=0.055, load_options={"ee": "head_link"})  # 5 mm ahead
+    with pytest.raises(SingularityError, match=r"lies 0\.005 m from the wheel axis"):
+        reference_point(robot)

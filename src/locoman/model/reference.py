@@ -144,12 +144,14 @@ def reference_point(robot: MobileManipulator) -> ReferencePoint:
 
 
 def check_off_axle(robot: MobileManipulator, position_platform: np.ndarray) -> None:
-    """Raise SingularityError if P_r lies on the wheel axis (det of eq. (34) vanishes)."""
+    """Raise SingularityError if P_r lies within :data:`AXLE_CLEARANCE` of the wheel axis
+    (the determinant of eq. (34) vanishes on it)."""
     axle_x = robot.constraints.axle_midpoint[0]
     gap = float(position_platform[0] - axle_x)
-    if abs(gap) < 1e-6:
+    if abs(gap) < AXLE_CLEARANCE:
         raise SingularityError(
-            f"reference point x_r^c = {position_platform[0]:.6g} m lies on the wheel axis "
-            f"(x = {axle_x:.6g} m in the platform frame): the decoupling matrix (34) is "
-            "singular; move P_r off the axle (x_r^c != -d)"
+            f"reference point x_r^c = {position_platform[0]:.6g} m lies {abs(gap):.3g} m from "
+            f"the wheel axis (x = {axle_x:.6g} m in the platform frame, less than "
+            f"{AXLE_CLEARANCE:g} m): the decoupling matrix (34) is singular there; choose an "
+            "end effector that reaches ahead of the axle (x_r^c != -d)"
         )
