@@ -74,8 +74,7 @@ def test_bad_robot_options_are_one_line(capsys, tmp_path, argv, needles):
 def test_a_missing_package_names_the_flag_on_the_command_line(capsys, tmp_path):
     path = write(tmp_path, wheel_geometry="mesh")
     code, _, err = run(capsys, "check-urdf", path, "--wheels", *WHEELS)
-    one_line(code, err, "package 'quirkbot_meshes' not found",
-             "(on the command line: --package-dir quirkbot_meshes=")  # fmt: skip
+    one_line(code, err, "package 'quirkbot_meshes' not found", "--package-dir quirkbot_meshes=DIR")
 
 
 def test_further_wheels_name_the_lock_to_give(capsys, tmp_path):
