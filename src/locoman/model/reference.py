@@ -78,13 +78,27 @@ def preferred_configuration(
     of the flange, which keeps P_r in front of the wheel axle.
     """
     manip = robot.reference_manipulability
-    n = robot.n_arm
     if robot.preferred is not None:
         arm = np.array(robot.preferred, dtype=float)
         return arm, manip.value(arm_configuration(robot, arm))
-    k = robot.manipulability_joints
+    lo, hi = _finite_limits(robot, 0.0)
+    arm = _maximize(robot, np.clip(np.zeros(robot.n_arm), lo, hi), lo, hi, starts, seed)
     lo, hi = _finite_limits(robot, margin)
-    centre = np.clip(np.zeros(n), lo, hi)
+    if np.any((arm < lo) | (arm > hi)):  # an optimum on a limit: again, inside the margin
+        arm = _maximize(robot, np.clip(arm, lo, hi), lo, hi, 0, seed)
+    arm = _face_forward(robot, arm, lo, hi)
+    wrapped = np.remainder(arm + np.pi, 2 * np.pi) - np.pi
+    arm = np.where((wrapped >= lo) & (wrapped <= hi) & ~robot.prismatic, wrapped, arm)
+    return arm, manip.value(arm_configuration(robot, arm))
+
+
+def _maximize(
+    robot: MobileManipulator, centre: np.ndarray, lo: np.ndarray, hi: np.ndarray, starts: int,
+    seed: int,
+) -> np.ndarray:  # fmt: skip
+    """Return the arm values maximizing w over the box from ``centre`` and ``starts`` random
+    starts (the first joint kept at ``centre``), the joints past the guided ones at ``centre``."""
+    manip, k = robot.reference_manipulability, robot.manipulability_joints
 
     def negative(x: np.ndarray) -> tuple[float, np.ndarray]:
         arm = centre.copy()
@@ -96,19 +110,15 @@ def preferred_configuration(
     guesses = [centre[:k]] + [rng.uniform(lo[:k], hi[:k]) for _ in range(starts)]
     for g in guesses[1:]:
         g[0] = centre[0]
+    bounds = list(zip(lo[:k], hi[:k], strict=True))
     best = None
     for x0 in guesses:
-        res = scipy.optimize.minimize(
-            negative, x0, jac=True, method="L-BFGS-B", bounds=list(zip(lo[:k], hi[:k], strict=True))
-        )
+        res = scipy.optimize.minimize(negative, x0, jac=True, method="L-BFGS-B", bounds=bounds)
         if best is None or res.fun < best.fun:
             best = res
     arm = centre.copy()
     arm[:k] = best.x
-    arm = _face_forward(robot, arm, lo, hi)
-    wrapped = np.remainder(arm + np.pi, 2 * np.pi) - np.pi
-    arm = np.where((wrapped >= lo) & (wrapped <= hi) & ~robot.prismatic, wrapped, arm)
-    return arm, manip.value(arm_configuration(robot, arm))
+    return arm
 
 
 def _face_forward(
