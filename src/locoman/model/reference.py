@@ -68,12 +68,13 @@ def _finite_limits(robot: MobileManipulator, margin: float) -> tuple[np.ndarray,
 def preferred_configuration(
     robot: MobileManipulator, starts: int = 12, seed: int = 0, margin: float = LIMIT_MARGIN
 ) -> tuple[np.ndarray, float]:
-    """Return (arm joint values [rad; m], w) maximizing w within the limits less ``margin``.
+    """Return (arm joint values [rad; m], w) maximizing w, at least ``margin`` inside the limits.
 
     A declared preference (planar2) is returned as is.  Otherwise L-BFGS-B with
     the analytic gradient runs from the neutral configuration and ``starts``
     seeded random ones, over the joints that move the guided point; the others
-    stay neutral.  If the first arm joint turns about the vertical (so it does
+    stay neutral.  An optimum within ``margin`` of a limit is searched again inside
+    the limits less ``margin``.  If the first arm joint turns about the vertical (so it does
     not change w), it is then set so that the guided point lies straight ahead
     of the flange, which keeps P_r in front of the wheel axle.
     """
