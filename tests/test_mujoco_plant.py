@@ -14,7 +14,7 @@ from conftest import assert_close, cached_robot, random_coordinates
 from locoman.errors import ModelError, ParameterError, SimulationError
 from locoman.model.platform_dynamics import platform_dynamics_for
 from locoman.model.reference import reference_point
-from locoman.model.robot import load_robot_urdf
+from locoman.model.robot_urdf import load_robot_urdf
 from locoman.model.urdf_generation import urdf_path
 from locoman.sim.mujoco_model import ContactSettings
 from locoman.sim.mujoco_plant import MujocoPlant
@@ -297,6 +297,15 @@ def _robot_without_right_wheel_cylinder(tmp_path):
 def test_wheel_without_collision_cylinder_is_refused(tmp_path):
     robot = _robot_without_right_wheel_cylinder(tmp_path)
     with pytest.raises(ModelError, match="'right_wheel_joint'.*no collision cylinder"):
+        MujocoPlant(robot)
+
+
+def test_a_robot_with_locked_joints_is_refused():
+    robot = load_robot_urdf(
+        urdf_path("labmate_puma.urdf"), ("right_wheel_joint", "left_wheel_joint"),
+        ee="tool", lock=("puma_joint_6",),
+    )  # fmt: skip
+    with pytest.raises(ModelError, match="has 8 joints beside the platform, the controller's 7"):
         MujocoPlant(robot)
 
 

@@ -31,9 +31,10 @@ import mujoco
 import numpy as np
 
 from locoman.errors import ModelError, ParameterError
-from locoman.model.robot import MobileManipulator, wheel_cylinder
+from locoman.model.robot import MobileManipulator
 
 _PRIMITIVES = ("box", "cylinder", "sphere", "capsule")
+_WHEEL_SHAPES = ("collision cylinder", "collision sphere")
 _FLOOR_BIT = 1  # contacts have it in contype, the floor in conaffinity: nothing else collides
 
 
@@ -168,15 +169,16 @@ def _configure(spec: mujoco.MjSpec, settings: ContactSettings, held: bool) -> No
 
 
 def _wheel_sphere(spec: mujoco.MjSpec, robot: MobileManipulator, joint: str, s: ContactSettings):
-    if wheel_cylinder(robot.model, robot.collision_model, joint) is None:
+    source = robot.axle.sources[0 if joint == robot.right_wheel else 1]
+    if source not in _WHEEL_SHAPES:
         raise ModelError(
-            f"wheel joint '{joint}' in {robot.source} has no collision cylinder; the MuJoCo plant "
-            "needs one (its radius and centre) to put the wheel on the floor: add a <collision> "
-            "<cylinder> to the wheel's link"
+            f"wheel joint '{joint}' in {robot.source} has no collision cylinder (its radius was "
+            f"read from: {source}); the MuJoCo plant needs one, or a sphere, to put the wheel "
+            "on the floor: add a <collision> <cylinder> to the wheel's link"
         )
     body = spec.joint(joint).parent
-    cylinders = [g for g in body.geoms if g.type == mujoco.mjtGeom.mjGEOM_CYLINDER]
-    geom = cylinders[0]
+    shapes = (mujoco.mjtGeom.mjGEOM_CYLINDER, mujoco.mjtGeom.mjGEOM_SPHERE)
+    geom = next(g for g in body.geoms if g.type in shapes)
     geom.name = f"{joint}_contact"
     geom.type = mujoco.mjtGeom.mjGEOM_SPHERE
     geom.size = [geom.size[0], 0.0, 0.0]
@@ -283,6 +285,13 @@ def build_mujoco_model(
         raise ModelError(
             f"MuJoCo's model of {robot.source} weighs {model.body_mass.sum():.6g} kg, the "
             f"controller's {mass:.6g} kg: the URDF and the loaded robot differ"
+        )
+    joints_mj = model.nv - (0 if held else 6)  # without the free joint's 6 dofs
+    if joints_mj != robot.model.nv - 3:  # without the planar joint's 3
+        raise ModelError(
+            f"MuJoCo's model of {robot.source} has {joints_mj} joints beside the platform, the "
+            f"controller's {robot.model.nv - 3}: joints locked in the loaded robot move in the "
+            "URDF; the MuJoCo plant needs a robot without locked joints"
         )
     ids = [_find(model, mujoco.mjtObj.mjOBJ_JOINT, j, robot.source) for j in joints]
     return MujocoModel(
