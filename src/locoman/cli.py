@@ -156,6 +156,8 @@ def scenario_from_args(args: argparse.Namespace, arm: str, trajectory: str):
     from locoman.control.settings import ControllerSettings, EstimatorSettings
     from locoman.control.smoothing import SmoothingSettings
     from locoman.sim.faults import PlatformFaults
+    from locoman.sim.mujoco_model import ContactSettings
+    from locoman.sim.operator_spring import OperatorSpring
     from locoman.sim.scenario import FaultSettings, PlantSettings, Scenario
 
     kind = getattr(args, "controller", "paper")
@@ -178,8 +180,13 @@ def scenario_from_args(args: argparse.Namespace, arm: str, trajectory: str):
         ),
         controller=ControllerSettings(kind=kind, gains=Gains(args.omega_n, args.zeta), qp=qp),
         plant=PlantSettings(
-            kind=args.plant or ("full" if kind == "qp" else "reduced"),
+            kind=args.plant or ("full" if kind == "qp" or args.operator == "pull" else "reduced"),
             mass_scale=args.mass_scale,
+            operator=args.operator,
+            spring=OperatorSpring(args.operator_stiffness, args.operator_damping),
+            arm_damping=args.arm_damping,
+            contact=ContactSettings(friction=args.friction, timestep=args.physics_step),
+            platform_held=args.platform_held,
         ),
         faults=FaultSettings(
             link=MeasurementFaults(
@@ -246,8 +253,18 @@ def _html_for(html: Path | None, name: str, several: bool) -> Path | None:
     return html.with_name(f"{html.stem}_{name}{html.suffix or '.html'}")
 
 
+def _print_tables(args: argparse.Namespace, rows: dict[str, dict]) -> None:
+    """Print the tracking table, and the pull/slip/odometry table of a physical run."""
+    from locoman.outputs.physics_report import PHYSICS_TABLE
+    from locoman.outputs.report import summary_table
+
+    print(summary_table(rows))
+    if args.plant == "mujoco" or args.operator == "pull" or args.odometry == "encoders":
+        print(summary_table(rows, PHYSICS_TABLE))
+
+
 def _cmd_reproduce(args: argparse.Namespace) -> int:
-    from locoman.outputs.report import check_output_dir, summary_table
+    from locoman.outputs.report import check_output_dir
 
     names = SCENARIOS if args.scenario == "all" else (args.scenario,)
     out = Path(args.out)
@@ -261,14 +278,12 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
         name: _run(args, "planar2", name, out / name, name, _html_for(html, name, several))
         for name in names
     }
-    print(summary_table(rows))
+    _print_tables(args, rows)
     print(f"results in {out}/<scenario>/ (metrics.json, timeseries.csv, figures)")
     return 0
 
 
 def _cmd_simulate(args: argparse.Namespace) -> int:
-    from locoman.outputs.report import summary_table
-
     name = Path(args.trajectory).stem if args.trajectory not in SCENARIOS else args.trajectory
     html = _check_html(args.html, args.force)
     if args.robot is not None and args.arm is not None:
@@ -276,7 +291,7 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
 
         raise ParameterError("give either --arm (mounted on the LABMATE) or --robot, not both")
     row = _run(args, args.arm or "planar2", args.trajectory, Path(args.out), name, html)
-    print(summary_table({name: row}))
+    _print_tables(args, {name: row})
     print(f"results in {args.out}/")
     return 0
 
@@ -293,6 +308,39 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     return 0
 
 
+def _add_physics_options(parser: argparse.ArgumentParser) -> None:
+    physics = parser.add_argument_group("operator and contact physics (docs/physics.md)")
+    physics.add_argument(
+        "--operator", choices=("path", "pull"), default="path",
+        help="path: the hand is a target; pull: it drags the arm's end point through a "
+        "spring-damper, the arm compensating gravity only (full and mujoco plants)",
+    )  # fmt: skip
+    physics.add_argument(
+        "--operator-stiffness", type=float, default=500.0, help="the pull's stiffness [N/m]"
+    )
+    physics.add_argument(
+        "--operator-damping", type=float, default=20.0, help="the pull's damping [N s/m]"
+    )
+    physics.add_argument(
+        "--arm-damping", type=float, default=0.0, help="arm joint damping [N m s/rad]"
+    )
+    physics.add_argument(
+        "--friction", type=float, default=1.0, help="wheel-floor friction mu (mujoco plant)"
+    )
+    physics.add_argument(
+        "--physics-step", type=float, default=0.001,
+        help="MuJoCo's time step [s]; must divide the control period",
+    )  # fmt: skip
+    physics.add_argument(
+        "--platform-held", action="store_true",
+        help="fix the platform where it starts: a fixed-base arm (mujoco plant)",
+    )  # fmt: skip
+    parser.add_argument(
+        "--mass-scale", type=float, default=1.0,
+        help="scale the platform body's mass and inertia in the plant only (a model error)",
+    )  # fmt: skip
+
+
 def _add_run_options(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--delay", type=int, default=5, help="measurement delay [samples]")
     parser.add_argument(
@@ -307,14 +355,12 @@ def _add_run_options(parser: argparse.ArgumentParser) -> None:
         help="the controller's pose: the ideal pose sensor, or dead reckoning from the wheels",
     )  # fmt: skip
     parser.add_argument(
-        "--plant", choices=("reduced", "full"),
-        help="reduced: platform dynamics + passive arm (paper); full: platform + arm "
-        "(default: reduced for the paper controller, full for the QP)",
+        "--plant", choices=("reduced", "full", "mujoco"),
+        help="reduced: platform dynamics + passive arm (paper); full: platform + arm; "
+        "mujoco: platform + arm in MuJoCo, wheels and casters on a floor (default: reduced "
+        "for the paper controller with --operator path, full otherwise)",
     )  # fmt: skip
-    parser.add_argument(
-        "--mass-scale", type=float, default=1.0,
-        help="scale the platform body's mass and inertia in the plant only (a model error)",
-    )  # fmt: skip
+    _add_physics_options(parser)
     parser.add_argument("--window", type=int, default=20, help="smoothing window [samples]")
     parser.add_argument("--degree", type=int, default=2, help="smoothing polynomial degree")
     parser.add_argument(

@@ -8,8 +8,10 @@ Dead reckoning integrates the wheel increments over each period with the midpoin
     P_o \mathrel{+}= \Delta s\,(\cos(\phi + \Delta\phi/2), \sin(\phi + \Delta\phi/2))
 
 at the axle midpoint P_o, then P_c = P_o - R(phi) p_o with p_o the axle midpoint in the
-platform frame.  The heading is exact on a rolling platform (eq. (25)); the position
-error is that of the midpoint rule, O(dt^2) per period.  On a plant whose wheels slip,
+platform frame.  The heading is exact on a rolling platform (eq. (25)).  The step
+along the mid-heading is the arc's chord, :math:`\Delta s\,\mathrm{sinc}(\Delta\phi/2)`,
+so the position is exact for wheel rates constant over the period; its error comes from
+the rates' change within one.  On a plant whose wheels slip,
 the estimate drifts from the true pose, as on hardware.
 """
 
@@ -74,6 +76,8 @@ class EncoderOdometry:
             dr, dl = right - self._wheels[0], left - self._wheels[1]
             ds = self.forward[0] * dr + self.forward[1] * dl
             dphi = self.turn[0] * dr + self.turn[1] * dl
+            if dphi != 0.0:  # the chord of the arc: exact for rates constant over the period
+                ds *= math.sin(0.5 * dphi) / (0.5 * dphi)
             xo, yo, phi = self._pose
             mid = phi + 0.5 * dphi
             self._pose = [xo + ds * math.cos(mid), yo + ds * math.sin(mid), phi + dphi]

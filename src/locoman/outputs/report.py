@@ -20,6 +20,7 @@ import numpy as np
 
 from locoman.errors import LocomanError, OutputError, ParameterError
 from locoman.outputs import figures as _figures
+from locoman.outputs.physics_report import physics_metrics
 from locoman.sim.record import SimulationResult
 
 _TEMP_PREFIX = ".locoman-"
@@ -114,6 +115,7 @@ def metrics(result: SimulationResult, settle_time: float = 5.0) -> dict:
         "faults": _plain(getattr(result, "faults", {})),
         "qp_failures": int(result.info.get("qp_failures", 0)),
         "max_limit_violation": float(result.info.get("max_limit_violation", 0.0)),
+        **physics_metrics(result),
     }
 
 
@@ -254,23 +256,25 @@ _TABLE = (
 """Columns of :func:`summary_table`: title, unit, cell from a :func:`metrics` dict."""
 
 
-def summary_table(rows: dict[str, dict]) -> str:
+def summary_table(rows: dict[str, dict], columns: tuple = _TABLE) -> str:
     """Return a plain-text table, one row per scenario, of the :func:`metrics` in ``rows``.
 
     Titles take two lines (name, unit) to keep the table within one screen; a
-    metric missing from a row is shown as ``-``.
+    metric missing from a row is shown as ``-``.  ``columns`` (title, unit, cell) default
+    to the tracking metrics; :data:`locoman.outputs.physics_report.PHYSICS_TABLE` gives the
+    pull, slip and odometry.
     """
     body = []
     for scenario, values in rows.items():
         cells = [scenario]
-        for _, _, cell in _TABLE[1:]:
+        for _, _, cell in columns[1:]:
             try:
                 cells.append(cell(values))
             except (KeyError, TypeError, ValueError):
                 cells.append("-")
         body.append(cells)
-    titles = [[title for title, _, _ in _TABLE], [unit for _, unit, _ in _TABLE]]
-    widths = [max(len(r[i]) for r in [*titles, *body]) for i in range(len(_TABLE))]
+    titles = [[title for title, _, _ in columns], [unit for _, unit, _ in columns]]
+    widths = [max(len(r[i]) for r in [*titles, *body]) for i in range(len(columns))]
 
     def line(cells: list[str]) -> str:
         first = cells[0].ljust(widths[0])

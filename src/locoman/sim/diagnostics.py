@@ -17,6 +17,7 @@ from .plant import OperatorAction, Plant, PlantState
 
 _NAN2 = np.full(2, np.nan)
 _NAN_V = np.full(1, np.nan)
+_ZERO3, _ZERO4 = np.zeros(3), np.zeros(4)
 
 
 class Diagnostics:
@@ -56,6 +57,7 @@ class Diagnostics:
     ) -> dict:
         """Return this period's raw sample (copies only: the loop calls it every period)."""
         diag = command.diagnostics
+        extras = state.extras or {}
         return {
             "theta": state.theta,
             "nu": state.nu,
@@ -67,6 +69,8 @@ class Diagnostics:
             "pose_estimate": diag.get("pose_estimate", state.theta[:3]),
             "qp_failed": float(diag.get("qp_failed", 0.0)),
             "constraint_residual": float(diag.get("constraint_residual", 0.0)),
+            "operator_force": extras.get("operator_force", _ZERO3),
+            "wheel_slip": extras.get("wheel_slip", _ZERO4),
         }
 
     def derive(self, raw: dict[str, np.ndarray], plant: Plant) -> dict[str, np.ndarray]:
@@ -108,6 +112,8 @@ class Diagnostics:
             - self.c_l * theta[:, self.wheels[1]],
             "qp_failed": raw["qp_failed"],
             "constraint_residual": raw["constraint_residual"],
+            "operator_force": raw["operator_force"],
+            "wheel_slip": raw["wheel_slip"],
         }
 
     def _kinematics(self, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
