@@ -24,8 +24,10 @@ from __future__ import annotations
 import copy
 import math
 import xml.etree.ElementTree as ET
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Protocol
 
 import mujoco
 import numpy as np
@@ -34,6 +36,9 @@ from locoman.errors import ModelError, ParameterError
 from locoman.model.robot import MobileManipulator, wheel_cylinder
 
 _PRIMITIVES = ("box", "cylinder", "sphere", "capsule")
+WRIST_FORCE, WRIST_TORQUE = "wrist_force", "wrist_torque"
+"""Names of the sensors a scene addition gives a wrist force/torque sensor: the plant reads
+them into :attr:`SensorReading.wrench <locoman.control.signals.SensorReading.wrench>`."""
 _FLOOR_BIT = 1  # contacts have it in contype, the floor in conaffinity: nothing else collides
 
 
@@ -83,6 +88,30 @@ class ContactSettings:
                 f"(e.g. {period} / {max(n, 1)})"
             )
         return n
+
+
+class SceneAddition(Protocol):
+    """Something added to the robot's MuJoCo world: bodies, geoms, sites, sensors.
+
+    :meth:`add_to` edits the spec before it is compiled; the plant then calls
+    :meth:`attach` once with the compiled model, :meth:`advance` before every physics
+    step (to move a kinematic body), and :meth:`extras` for the true-state diagnostics.
+    """
+
+    mass: float
+    """The mass [kg] it adds to the model (the controller's robot does not have it)."""
+
+    def add_to(self, spec: mujoco.MjSpec) -> None:
+        """Add the bodies, geoms, sites and sensors to ``spec``."""
+
+    def attach(self, model: mujoco.MjModel) -> None:
+        """Look up what was added in the compiled ``model``."""
+
+    def advance(self, model: mujoco.MjModel, data: mujoco.MjData) -> None:
+        """Set what the addition drives (e.g. a mocap pose) for the next physics step."""
+
+    def extras(self, model: mujoco.MjModel, data: mujoco.MjData) -> dict:
+        """Return true-state diagnostics (floats or small arrays) for the record."""
 
 
 @dataclass
@@ -250,12 +279,16 @@ def _find(model: mujoco.MjModel, kind: mujoco.mjtObj, name: str, source: str) ->
 
 
 def build_mujoco_model(
-    robot: MobileManipulator, settings: ContactSettings, held: bool = False
+    robot: MobileManipulator,
+    settings: ContactSettings,
+    held: bool = False,
+    additions: Sequence[SceneAddition] = (),
 ) -> MujocoModel:
     """Return the MuJoCo model of ``robot`` on a floor, with the contacts of ``settings``.
 
     With ``held`` the platform is fixed where it is put (no free joint, no contacts): a
     fixed-base arm, for the comparison in which the platform does not help.
+    ``additions`` edit the spec last, before it is compiled (a tool, a moving surface).
 
     :raises ModelError: a wheel has no collision cylinder, the arm has no URDF file, or
         MuJoCo's model does not have the controller's mass.
@@ -277,8 +310,11 @@ def build_mujoco_model(
     joints = wheels + tuple(robot.arm_joints)
     _actuate(spec, joints)
     _operator_actuators(spec, robot.guided_frame)
+    for addition in additions:
+        addition.add_to(spec)
     model = spec.compile()
     mass = float(sum(robot.model.inertias[j].mass for j in range(robot.model.njoints)))
+    mass += sum(a.mass for a in additions)
     if abs(float(model.body_mass.sum()) - mass) > 1e-9 * mass:
         raise ModelError(
             f"MuJoCo's model of {robot.source} weighs {model.body_mass.sum():.6g} kg, the "

@@ -20,6 +20,7 @@ Dof maps: MuJoCo's free joint has velocities (world linear velocity of the
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 
 import mujoco
 import numpy as np
@@ -27,7 +28,14 @@ import numpy as np
 from locoman.errors import ParameterError, SimulationError
 from locoman.model.robot import MobileManipulator
 
-from .mujoco_model import ContactSettings, MujocoModel, build_mujoco_model
+from .mujoco_model import (
+    WRIST_FORCE,
+    WRIST_TORQUE,
+    ContactSettings,
+    MujocoModel,
+    SceneAddition,
+    build_mujoco_model,
+)
 from .operator_spring import OperatorSpring, check_operator_mode
 from .plant import OperatorAction, PlantState, SensorReading
 
@@ -58,6 +66,8 @@ class MujocoPlant:
     :param arm_damping: viscous damping of every arm joint [N m s/rad], integrated
         implicitly by MuJoCo (a brake or a damped gearbox; 0: none).
     :param platform_held: fix the platform where :meth:`reset` puts it (a fixed-base arm).
+    :param scene: additions to the world (:class:`SceneAddition`): a tool, a moving surface.
+        Sensors named ``wrist_force`` and ``wrist_torque`` are read into the wrench.
     :raises ParameterError: an unknown operator mode, or a physics step that does not
         divide the period.
     """
@@ -71,6 +81,7 @@ class MujocoPlant:
         spring: OperatorSpring | None = None,
         arm_damping: float = 0.0,
         platform_held: bool = False,
+        scene: Sequence[SceneAddition] = (),
     ) -> None:
         check_operator_mode(operator)
         if not (math.isfinite(arm_damping) and arm_damping >= 0.0):
@@ -83,8 +94,12 @@ class MujocoPlant:
         self.robot, self.operator = robot, operator
         self.spring = spring or OperatorSpring()
         _collect_warnings()
-        self.mj: MujocoModel = build_mujoco_model(robot, self.contact, platform_held)
+        self.scene = tuple(scene)
+        self.mj: MujocoModel = build_mujoco_model(robot, self.contact, platform_held, self.scene)
         self.model = self.mj.model
+        for addition in self.scene:
+            addition.attach(self.model)
+        self._wrench = self._wrench_addresses()
         self.model.dof_damping[self.mj.joint_dofs[2:]] = arm_damping
         if platform_held:  # bolted down, its wheel motors off: the wheels do not turn
             self.model.actuator_gainprm[:2, 0] = 0.0
@@ -97,6 +112,14 @@ class MujocoPlant:
         self._wheel_bodies = self.model.geom_bodyid[self.mj.wheel_geoms]
         self._wheel_axes = self.model.jnt_axis[self.model.dof_jntid[self.mj.joint_dofs[:2]]]
         self._radius = self.model.geom_size[self.mj.wheel_geoms, 0]
+
+    def _wrench_addresses(self) -> np.ndarray | None:
+        """Return the sensordata addresses of the wrist force then torque, or None."""
+        ids = [mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_SENSOR, n)
+               for n in (WRIST_FORCE, WRIST_TORQUE)]  # fmt: skip
+        if min(ids) < 0:
+            return None
+        return np.concatenate([self.model.sensor_adr[i] + np.arange(3) for i in ids])
 
     def _set_spring(self, spring: OperatorSpring, operator: str) -> None:
         """Give the operator actuators (after the motors) their stiffness and damping."""
@@ -125,6 +148,8 @@ class MujocoPlant:
         d.qpos[self.mj.wheel_qpos] = theta[self._wheel_v]
         d.qpos[self.mj.arm_qpos] = theta[self.robot.arm_v]
         self._phi = float(phi)
+        for addition in self.scene:
+            addition.advance(m, d)
         mujoco.mj_kinematics(m, d)
         d.act[:] = d.site_xpos[self.mj.grip_site]  # the hand holds the point: no force yet
         mujoco.mj_forward(m, d)
@@ -161,7 +186,13 @@ class MujocoPlant:
         m, d = self.model, self.data
         start = d.time
         d.ctrl[: self._n] = torques
-        mujoco.mj_step(m, d, nstep=self.substeps)
+        if self.scene:  # kinematic bodies move every physics step, not once a period
+            for _ in range(self.substeps):
+                for addition in self.scene:
+                    addition.advance(m, d)
+                mujoco.mj_step(m, d)
+        else:
+            mujoco.mj_step(m, d, nstep=self.substeps)
         self._check(start)
         # mj_step leaves positions, sensors and accelerations one physics step behind the
         # state it integrated to: bring them up to date for the readings.
@@ -190,8 +221,10 @@ class MujocoPlant:
         return np.array([d.xpos[base, 0], d.xpos[base, 1], self._phi])
 
     def read_sensors(self) -> SensorReading:
-        """Return the encoders (wheels, arm joints) and the ideal pose sensor."""
-        readings = self.data.sensordata.reshape(-1, 2)
+        """Return the encoders (wheels, arm joints), the ideal pose sensor and the wrist
+        wrench (force [N], torque [N m] in the sensor's site frame) if there is one."""
+        data = self.data.sensordata
+        readings = data[: 2 * self._n].reshape(-1, 2)
         return SensorReading(
             time=self.time,
             wheel_angles=readings[:2, 0].copy(),
@@ -199,6 +232,7 @@ class MujocoPlant:
             arm_positions=readings[2:, 0].copy(),
             arm_rates=readings[2:, 1].copy(),
             pose=self._pose(),
+            wrench=None if self._wrench is None else data[self._wrench].copy(),
         )
 
     def wheel_slip(self) -> np.ndarray:
@@ -246,4 +280,6 @@ class MujocoPlant:
             "base_height_m": float(d.xpos[self.mj.base_body, 2]),
             "base_tilt_rad": tilt,
         }
+        for addition in self.scene:
+            extras.update(addition.extras(self.model, d))
         return PlantState(theta=theta, nu=d.qvel[dofs].copy(), velocity=velocity, extras=extras)
