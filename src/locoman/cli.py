@@ -11,6 +11,7 @@ import json
 import sys
 from pathlib import Path
 
+from locoman.cli_push import add_push_parser
 from locoman.errors import LocomanError
 
 SCENARIOS = ("line", "slant", "curve")
@@ -362,6 +363,8 @@ def build_parser() -> argparse.ArgumentParser:
     )  # fmt: skip
     _add_run_options(sim)
     sim.set_defaults(func=_cmd_simulate)
+
+    add_push_parser(sub)
 
     bench = sub.add_parser("bench", help="time the control step and a whole scenario")
     bench.add_argument("--json", action="store_true", help="print one JSON object")

@@ -116,6 +116,8 @@ class ForceController:
         self.integral = 0.0
         self._theta = robot.neutral_coordinates()
         self._frame = robot.ee_frame_id
+        self.jacobian = np.zeros((3, robot.n_arm))
+        self.touching = False
 
     def reset(self, pose: np.ndarray) -> None:
         """Start at the platform ``pose``: the normal turned into the world, no integral."""
@@ -124,7 +126,9 @@ class ForceController:
         self.normal = np.array([c * x - s * y, s * x + c * y, 0.0])
         self.integral = 0.0
 
-    def surface_contact(self, rotation: np.ndarray, wrench: np.ndarray) -> tuple[np.ndarray, np.ndarray | None]:
+    def surface_contact(
+        self, rotation: np.ndarray, wrench: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray | None]:
         """Return the force [N, world, horizontal] the surface puts on the tip and the unit
         normal the wrist torque places it at (None for a force too small to tell).
 
@@ -144,8 +148,20 @@ class ForceController:
         fx, fy = force[0] / magnitude, force[1] / magnitude
         return force, np.array([c * fx - s * fy, s * fx + c * fy, 0.0])
 
-    def step(self, t: float, reading: SensorReading, pose: np.ndarray) -> tuple[np.ndarray, dict]:
-        """Return the arm torques [N m] and diagnostics for the readings at ``t`` [s]."""
+    @property
+    def commanded_force(self) -> float:
+        """Return F* + I, the normal force [N] the law asks of the contact now."""
+        return self.settings.contact_force + self.integral
+
+    def observe(self, t: float, reading: SensorReading, pose: np.ndarray) -> np.ndarray:
+        """Return the force [N, world] the surface puts on the tip, from the late wrist
+        reading at ``t`` [s]; update the normal and the integral while the tip touches.
+
+        Also keeps :attr:`jacobian`, the tip's (3, n_arm) world-aligned Jacobian at the
+        measured joints, and :attr:`touching`.
+
+        :raises ParameterError: the reading has no wrench.
+        """
         if reading.wrench is None:
             raise ParameterError(
                 "the force controller needs a wrist force sensor, and the plant has none; "
@@ -156,24 +172,39 @@ class ForceController:
         theta[:3] = pose
         theta[robot.arm_v] = reading.arm_positions
         q = robot.coordinates.to_configuration(theta)
-        jac = pin.computeFrameJacobian(robot.model, self.data, q, self._frame, pin.LOCAL_WORLD_ALIGNED)
+        jac = pin.computeFrameJacobian(
+            robot.model, self.data, q, self._frame, pin.LOCAL_WORLD_ALIGNED
+        )
+        self.jacobian = jac[:3, robot.arm_v]
         rotation = self.data.oMf[self._frame].rotation
         late = self.link.sample(t, np.concatenate([rotation.ravel(), reading.wrench]))
         force, measured = self.surface_contact(late[:9].reshape(3, 3), late[9:])
-        touching = measured is not None
-        if touching:
-            blend = min(1.0, self.period / s.normal_time_constant) if s.normal_time_constant else 1.0
+        self.touching = measured is not None
+        if measured is not None:
+            blend = (
+                min(1.0, self.period / s.normal_time_constant) if s.normal_time_constant else 1.0
+            )
             normal = self.normal + blend * (measured - self.normal)
             self.normal = normal / np.linalg.norm(normal)
             error = s.contact_force - float(force @ self.normal)
             limit = 0.5 * s.contact_force
-            self.integral = min(limit, max(-limit, self.integral + s.integral_gain * error * self.period))
-        arm_jac = jac[:3, robot.arm_v]
-        tip_rate = arm_jac @ reading.arm_rates
-        command = -(s.contact_force + self.integral) * self.normal - s.damping * tip_rate
-        torques = arm_jac.T @ command + self.gravity.torques(reading.arm_positions, reading.arm_rates)
-        return torques, {
+            self.integral = min(
+                limit, max(-limit, self.integral + s.integral_gain * error * self.period)
+            )
+        return force
+
+    def step(self, t: float, reading: SensorReading, pose: np.ndarray) -> tuple[np.ndarray, dict]:
+        """Return the arm torques [N m] and diagnostics for the readings at ``t`` [s]."""
+        force = self.observe(t, reading, pose)
+        tip_rate = self.jacobian @ reading.arm_rates
+        command = -self.commanded_force * self.normal - self.settings.damping * tip_rate
+        gravity = self.gravity.torques(reading.arm_positions, reading.arm_rates)
+        return self.jacobian.T @ command + gravity, self.diagnostics(force)
+
+    def diagnostics(self, force: np.ndarray) -> dict:
+        """Return the law's view of the contact for the record."""
+        return {
             "surface_normal": self.normal[:2].copy(),
             "measured_force": force,
-            "touching": float(touching),
+            "touching": float(self.touching),
         }

@@ -69,9 +69,18 @@ class QpController:
         """Start the odometry at ``pose`` (x_c, y_c, phi) [m, rad]."""
         self.odometry.reset(pose, reading)
 
-    def step(self, t: float, reading: SensorReading, operator: OperatorAction) -> Command:
-        """Return the QP's torques (or the safe stop's) for the readings at ``t`` [s]."""
-        pose = self.odometry.update(reading)
+    def step(
+        self,
+        t: float,
+        reading: SensorReading,
+        operator: OperatorAction,
+        pose: np.ndarray | None = None,
+    ) -> Command:
+        """Return the QP's torques (or the safe stop's) for the readings at ``t`` [s].
+
+        ``pose`` is the odometry's pose when the caller has already updated it.
+        """
+        pose = self.odometry.update(reading) if pose is None else pose
         theta = self._theta
         theta[:3] = pose
         theta[self._wheels] = reading.wheel_angles

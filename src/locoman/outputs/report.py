@@ -198,6 +198,8 @@ def write_outputs(
     dpi: int = 150,
     name: str = "",
     settle_time: float = 5.0,
+    extra_metrics: dict | None = None,
+    extra_files=None,
 ) -> Path:
     """Return ``out_dir`` after writing ``metrics.json``, ``timeseries.csv`` and the figures.
 
@@ -207,6 +209,9 @@ def write_outputs(
 
     :param name: scenario name; ``line``, ``slant`` and ``curve`` number the
         figures as the paper does.  Stored in ``metrics.json`` as ``scenario``.
+    :param extra_metrics: more values for ``metrics.json`` (an application's own).
+    :param extra_files: a callable ``(directory, figure_format, dpi)`` that writes more
+        files (an application's figures) into the directory being built.
     :raises OutputError: the directory cannot be written (see :func:`check_output_dir`).
     """
     out_dir = Path(out_dir)
@@ -215,6 +220,7 @@ def write_outputs(
         _figures.check_figure_settings(figure_format, dpi)
     values = metrics(result, settle_time)
     values["scenario"] = name
+    values.update(extra_metrics or {})
     parent = out_dir.absolute().parent
     try:
         staging = Path(tempfile.mkdtemp(dir=parent, prefix=_TEMP_PREFIX))
@@ -233,6 +239,8 @@ def write_outputs(
         )
         if figures:
             _figures.paper_figures(result, name or None, staging, figure_format, dpi)
+        if extra_files is not None:
+            extra_files(staging, figure_format, dpi)
         _swap_into_place(staging, out_dir)
     except OSError as error:
         shutil.rmtree(staging, ignore_errors=True)

@@ -21,6 +21,7 @@ import numpy as np
 from locoman.control.force_controller import ForceController, ForceSettings
 from locoman.control.paper_controller import PaperController
 from locoman.control.push_controller import PushController
+from locoman.control.qp_push_controller import QpPushController
 from locoman.errors import ParameterError
 from locoman.model.reference import ReferencePoint, arm_configuration, reference_point
 from locoman.model.robot import MobileManipulator, load_robot
@@ -55,7 +56,9 @@ class PushSettings:
     """Bolt the platform down (the fixed-base comparison)."""
     force: ForceSettings = field(default_factory=ForceSettings)
     tool: ToolSettings = field(default_factory=ToolSettings)
-    max_speed: float = 0.3
+    plate: tuple[float, float, float] = (0.02, 1.2, 0.3)
+    """The plate's thickness, width and height [m]."""
+    max_speed: float = 0.5
     """The fastest surface the platform can follow [m/s] (``docs/applications.md``)."""
     scenario: Scenario = field(default_factory=Scenario)
     """Arm, estimator (delay, smoothing, odometry), outer-loop gains, period, contact."""
@@ -130,15 +133,9 @@ class PushParts:
 
 def _controller(settings: PushSettings, robot, reference, period: float):
     s = settings.scenario
-    arm = ForceController(
-        robot, settings.force, period, s.estimator.delay, settings.tool.radius
-    )
+    arm = ForceController(robot, settings.force, period, s.estimator.delay, settings.tool.radius)
     if settings.controller == "qp":
-        from locoman.control.qp_push_controller import QpPushController
-
-        return QpPushController(
-            robot, reference, s.controller, s.estimator, period, arm, settings.force
-        )
+        return QpPushController(robot, reference, s.controller, s.estimator, period, arm)
     platform = PaperController(robot, reference, s.controller, s.estimator, period)
     return PushController(platform, arm)
 
@@ -162,7 +159,7 @@ def build_push(settings: PushSettings, robot: MobileManipulator | None = None) -
     contact: ContactSettings = s.plant.contact
     plant = MujocoPlant(
         robot, contact, period, "path", platform_held=settings.platform_held,
-        scene=(tool, MovingPlate(path, tool)), arm_damping=s.plant.arm_damping,
+        scene=(tool, MovingPlate(path, tool, settings.plate)), arm_damping=s.plant.arm_damping,
     )  # fmt: skip
     log = FaultLog(period)
     loop = Loop(
@@ -192,6 +189,8 @@ def run_push(settings: PushSettings | PushParts, progress=None) -> SimulationRes
         "contact_force_n": s.force.contact_force, "controller": s.controller,
         "platform_held": s.platform_held, "plant": "mujoco", "arm": parts.robot.arm_name,
         "delay": s.scenario.estimator.delay, "period": loop.period,
+        "plate_size_m": list(s.plate),
+        "arm_limits": [limit.tolist() for limit in parts.robot.arm_limits()],
     }  # fmt: skip
     return SimulationResult(
         time=np.arange(loop.steps) * loop.period,
@@ -203,3 +202,11 @@ def run_push(settings: PushSettings | PushParts, progress=None) -> SimulationRes
         faults=loop.log.as_dict(),
         prismatic=prismatic_joints(parts.robot),
     )
+
+
+def normal_force(result: SimulationResult) -> np.ndarray:
+    """Return the true normal force [N] the plate puts on the tip at every sample (0 off
+    contact): the contact force MuJoCo reports, along the plate's normal."""
+    heading = result.surface_pose[:, 2]
+    normal = np.column_stack([-np.cos(heading), -np.sin(heading)])
+    return np.sum(result.contact_force[:, :2] * normal, axis=1)

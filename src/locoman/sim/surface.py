@@ -182,9 +182,9 @@ class MovingPlate:
         return force, point
 
     def extras(self, model: mujoco.MjModel, data: mujoco.MjData) -> dict:
-        """Return ``contact_force`` (3,) [N] on the tip, ``in_contact`` (0/1), ``contact_on_surface``
-        (2,) [m] (the contact point in the plate's y, z; NaN off contact) and ``surface_pose``
-        (3,) (x, y [m], heading [rad] of the plate's frame)."""
+        """Return ``contact_force`` (3,) [N] on the tip, ``in_contact`` (0/1),
+        ``contact_on_surface`` (2,) [m] (the contact point in the plate's y, z; NaN off
+        contact) and ``surface_pose`` (3,) (x, y [m], heading [rad] of the plate's frame)."""
         force, point = self.contact(model, data)
         origin, heading = self.path.pose(float(data.time))
         c, s = math.cos(heading), math.sin(heading)

@@ -74,7 +74,9 @@ class SurfacePath:
             local = {"away": (s, 0.0), "towards": (-s, 0.0), "sideways": (0.0, s)}[self.kind]
         c, si = math.cos(self.yaw), math.sin(self.yaw)
         x0, y0, z0 = self.origin
-        origin = np.array([x0 + c * local[0] - si * local[1], y0 + si * local[0] + c * local[1], z0])
+        origin = np.array(
+            [x0 + c * local[0] - si * local[1], y0 + si * local[0] + c * local[1], z0]
+        )
         return origin, self.yaw + turn
 
     def normal(self, t: float) -> np.ndarray:

@@ -1,5 +1,6 @@
 """Acceleration tasks of the whole-body QP, one class per module."""
 
+from .contact_force_task import ContactForceTask
 from .frame_task import FrameTask
 from .joint_task import JointTask
 from .manipulability_task import ManipulabilityTask
@@ -10,6 +11,7 @@ from .task import Task
 from .yaw_damping_task import YawDampingTask
 
 __all__ = [
+    "ContactForceTask",
     "FrameTask",
     "JointTask",
     "ManipulabilityTask",

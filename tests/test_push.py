@@ -1,0 +1,209 @@
+"""Pushing a moving surface (the paper's second application) on the MuJoCo plant."""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import replace
+
+import mujoco
+import numpy as np
+import pinocchio as pin
+import pytest
+from conftest import assert_close, cached_robot
+
+from locoman.cli import main
+from locoman.control.force_controller import ForceController, ForceSettings
+from locoman.control.qp.tasks import ContactForceTask
+from locoman.errors import ParameterError
+from locoman.model.reference import arm_configuration, reference_point
+from locoman.outputs.push_report import push_metrics
+from locoman.sim.mujoco_plant import MujocoPlant
+from locoman.sim.push import PushSettings, run_push
+from locoman.sim.surface import MovingPlate, ToolSettings, ToolTip
+from locoman.sim.surface_path import SURFACES, SurfacePath
+
+PERIOD = 0.01
+F_STAR = 10.0
+RUN = 4.0
+"""Simulated seconds of each closed-loop test: the ramp, then 3 s at full speed."""
+
+
+def _pushing_plant(yaw: float = 0.0, surface: str = "away", speed: float = 1e-9):
+    """Return (plant, tip settings, arm torques pushing 10 N along +X) with a still plate
+    touching the tip at the preferred configuration, the platform held."""
+    robot = cached_robot("planar2")
+    ref = reference_point(robot)
+    q = arm_configuration(robot, ref.arm_configuration)
+    tip = robot.frame_placement(q, robot.ee_frame_id).translation
+    tool_settings = ToolSettings()
+    # the plate's face touches the sphere where its normal (-cos yaw, -sin yaw) meets it
+    contact = tip + tool_settings.radius * np.array([math.cos(yaw), math.sin(yaw), 0.0])
+    path = SurfacePath(surface, speed, tuple(contact), yaw=yaw)
+    tool = ToolTip(robot.ee_frame, tool_settings)
+    plant = MujocoPlant(robot, period=PERIOD, scene=(tool, MovingPlate(path, tool)),
+                        platform_held=True, arm_damping=0.5)  # fmt: skip
+    theta = np.zeros(robot.model.nv)
+    theta[robot.arm_v] = ref.arm_configuration
+    plant.reset(theta)
+    jac = pin.computeFrameJacobian(
+        robot.model, robot.model.createData(), q, robot.ee_frame_id, pin.LOCAL_WORLD_ALIGNED
+    )[:3, robot.arm_v]
+    torques = np.zeros(2 + robot.n_arm)
+    torques[2:] = jac.T @ np.array([F_STAR, 0.0, 0.0])
+    return plant, tool_settings, torques
+
+
+def test_wrist_sensor_reads_the_contact_force_mujoco_reports():
+    """Newton on the tip: the arm's force on it (the sensor's reading in its site frame,
+    rotated into the world) plus the contact force MuJoCo reports plus its weight is its
+    mass times its acceleration: sign and frame of the sensor."""
+    plant, tool, torques = _pushing_plant()
+    for _ in range(100):
+        plant.step(torques, PERIOD)
+    reading, extras = plant.read_sensors(), plant.true_state().extras
+    m, d = plant.model, plant.data
+    site = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, "wrist")
+    body = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "tool_tip")
+    rotation = d.site_xmat[site].reshape(3, 3)
+    mujoco.mj_rnePostConstraint(m, d)
+    acceleration = np.zeros(6)
+    mujoco.mj_objectAcceleration(m, d, mujoco.mjtObj.mjOBJ_BODY, body, acceleration, 0)
+    contact = extras["contact_force"]
+    assert extras["in_contact"] == 1.0
+    arm_on_tip = rotation @ reading.wrench[:3]
+    # MuJoCo's body acceleration counts gravity as an upward acceleration: m (a - g) = F + C
+    assert_close(arm_on_tip + contact, tool.mass * acceleration[3:], 1e-6, "Newton on the tip")
+    assert contact[0] < -0.9 * F_STAR  # the plate pushes the tip back, towards the robot
+
+
+def test_wrist_torque_places_the_normal_on_a_tilted_plate():
+    """A plate turned by 0.3 rad: the arm pushes along +X, friction holds the tip, so the
+    force is not along the normal; the wrist torque still recovers the plate's normal."""
+    yaw = 0.3
+    plant, tool, torques = _pushing_plant(yaw=yaw)
+    for _ in range(100):
+        plant.step(torques, PERIOD)
+    reading = plant.read_sensors()
+    site = mujoco.mj_name2id(plant.model, mujoco.mjtObj.mjOBJ_SITE, "wrist")
+    rotation = plant.data.site_xmat[site].reshape(3, 3)
+    law = ForceController(plant.robot, ForceSettings(), PERIOD, 0, tool.radius)
+    force, normal = law.surface_contact(rotation, reading.wrench)
+    truth = np.array([-math.cos(yaw), -math.sin(yaw), 0.0])
+    tilt = math.acos(float(force @ truth) / np.linalg.norm(force))
+    assert tilt > 0.2  # the force alone would be 0.3 rad off
+    # MuJoCo puts the soft contact's point half its penetration (~0.2 mm) inside the
+    # sphere, so the lever is a little shorter than r: ~1 % of the 0.3 rad tilt
+    assert_close(normal, truth, 5e-3, "normal from the wrist torque")
+
+
+def test_surface_paths_move_as_stated():
+    """Closed forms: distance V (t - ramp/2) after the ramp, the curve's normal turned s/R."""
+    origin = (0.6, 0.0, 0.4)
+    for kind in SURFACES:
+        path = SurfacePath(kind, 0.1, origin, ramp=1.0, radius=1.0)
+        assert_close(path.distance(5.0), 0.1 * 4.5, 1e-12, kind)
+        h = 1e-6
+        speed = [np.linalg.norm(path.pose(t + h)[0] - path.pose(t - h)[0]) / (2 * h)
+                 for t in (0.5, 1.0, 3.0)]  # fmt: skip
+        assert_close(speed, [0.1 * (3 * 0.25 - 2 * 0.125), 0.1, 0.1], 1e-6, kind)
+    curve = SurfacePath("curve", 0.1, origin, radius=1.0)
+    turn = curve.distance(6.0)
+    assert_close(curve.normal(6.0), [-math.cos(turn), -math.sin(turn), 0.0], 1e-12, "curve")
+
+
+@pytest.mark.parametrize("surface", SURFACES)
+def test_the_paper_law_keeps_contact_at_the_stated_force(surface):
+    """At 0.1 m/s: contact >= 99 % of the time, |F_n - F*| <= 0.5 N after the first second
+    (measured: <= 0.1 N), w / w_max >= 0.9 (measured >= 0.98)."""
+    result = run_push(PushSettings(surface=surface, speed=0.1, duration=RUN))
+    m = push_metrics(result, F_STAR)
+    assert m["contact_time_fraction"] >= 0.99, m
+    assert m["force_error_max_n"] <= 0.5, m
+    assert m["min_manipulability_ratio"] >= 0.9, m
+    assert m["max_tracking_error_m"] <= 0.15, m
+
+
+@pytest.mark.parametrize("surface", ("away", "towards"))
+def test_the_fixed_base_arm_loses_contact_or_runs_into_its_limits(surface):
+    """The same plate with the platform bolted down: the arm runs out of reach (away: contact
+    lost, w -> 0) or is folded up against its joint limit (towards)."""
+    held = PushSettings(surface=surface, speed=0.1, duration=RUN + 2.0, platform_held=True)
+    m = push_metrics(run_push(held), F_STAR)
+    assert m["min_manipulability_ratio"] < 0.5, m
+    if surface == "away":
+        assert m["contact_time_fraction"] < 0.9, m
+    else:
+        assert m["min_joint_limit_margin_rad"] < 0.05 or m["force_error_max_n"] > 10.0, m
+
+
+def test_the_qp_with_a_contact_force_task_keeps_contact():
+    result = run_push(PushSettings(surface="curve", speed=0.1, duration=RUN, controller="qp"))
+    m = push_metrics(result, F_STAR)
+    assert m["contact_time_fraction"] >= 0.99, m
+    assert m["force_error_max_n"] <= 0.5, m
+    assert m["min_manipulability_ratio"] >= 0.9, m
+
+
+def test_contact_force_task_asks_to_push_harder_when_the_force_is_low():
+    """Too little force: the tip is asked to accelerate into the surface (against the
+    normal), by (F_c - F_n) / m_a at rest."""
+    task = ContactForceTask(frame_id=0, mass=2.0, damping=20.0)
+
+    class AtRest:
+        def frame_velocity(self, frame_id):
+            return np.zeros(3)
+
+    task.set_target(np.array([-1.0, 0.0, 0.0]), measured=6.0, commanded=10.0)
+    assert_close(task.target_acceleration(AtRest()), -2.0, 1e-12, "a*")
+    with pytest.raises(ParameterError, match="admittance mass"):
+        ContactForceTask(frame_id=0, mass=0.0, damping=1.0)
+
+
+def test_bad_push_settings_are_refused():
+    with pytest.raises(ParameterError, match="contact force F"):
+        ForceSettings(contact_force=-1.0)
+    with pytest.raises(ParameterError, match="the platform can follow"):
+        PushSettings(speed=2.0)
+    with pytest.raises(ParameterError, match="unknown surface path 'up'"):
+        PushSettings(surface="up")
+    with pytest.raises(ParameterError, match="unknown push controller"):
+        replace(PushSettings(), controller="pid")
+
+
+@pytest.mark.parametrize(
+    "argv, needle",
+    [
+        (["--surface", "away", "--contact-force", "0"], "contact force F* must be"),
+        (["--surface", "away", "--contact-force", "-5"], "contact force F* must be"),
+        (["--surface", "spiral"], "invalid choice: 'spiral'"),
+        (["--surface", "curve", "--speed", "3"], "what the platform can follow"),
+    ],
+)
+def test_cli_refuses_bad_push_input_before_any_work(capsys, tmp_path, argv, needle):
+    out = tmp_path / "out"
+    try:
+        code = main(["push", *argv, "--out", str(out)])
+    except SystemExit as exit_:  # argparse's own refusals exit from the parser
+        code = exit_.code
+    err = capsys.readouterr().err
+    assert code == 2
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("locoman: error:"), err
+    assert needle in lines[0] and "Traceback" not in err
+    assert not out.exists()
+
+
+def test_cli_push_writes_metrics_and_figures(capsys, tmp_path):
+    out = tmp_path / "push"
+    code = main(["push", "--surface", "sideways", "--duration", "1", "--no-html",
+                 "--out", str(out)])  # fmt: skip
+    assert code == 0, capsys.readouterr().err
+    values = json.loads((out / "metrics.json").read_text())
+    for key in ("contact_time_fraction", "force_error_rms_n", "force_error_max_n",
+                "min_manipulability_ratio", "mean_manipulability_ratio",
+                "max_tracking_error_m", "wheel_slip_lateral_max_mps",
+                "odometry_error_final_m"):  # fmt: skip
+        assert key in values
+    for stem in ("push_force", "push_contact_point", "push_paths", "manipulability"):
+        assert (out / f"{stem}.png").is_file()
