@@ -77,7 +77,10 @@ class QpPushController(QpController):
         pose = self.odometry.update(reading)
         force = self.arm.observe(t, reading, pose)
         normal, commanded = self.arm.normal, self.arm.commanded_force
-        self.force_task.set_target(normal, float(force @ normal), commanded)
+        # off contact (or before the first late reading) the expected force in the torques
+        # already drives the tip on towards the surface: no admittance correction then
+        measured = float(force @ normal) if self.arm.touching else commanded
+        self.force_task.set_target(normal, measured, commanded)
         command = super().step(t, reading, operator, pose=pose)
         state = self.qp.state
         contact = state.St @ (state.frame_jacobian(self._ee)[:3].T @ (commanded * normal))
