@@ -207,3 +207,11 @@ def test_cli_push_writes_metrics_and_figures(capsys, tmp_path):
         assert key in values
     for stem in ("push_force", "push_contact_point", "push_paths", "manipulability"):
         assert (out / f"{stem}.png").is_file()
+
+
+def test_a_plant_without_a_wrist_sensor_reads_no_wrench():
+    plant = MujocoPlant(cached_robot("planar2"), period=PERIOD)
+    plant.reset(np.zeros(plant.robot.model.nv))
+    reading = plant.read_sensors()
+    assert reading.wrench is None
+    assert reading.arm_positions.shape == (2,)
