@@ -266,13 +266,18 @@ def paper_figures(
     written = []
     with _style():
         for stem, fig in build_figures(result, scenario, body_size).items():
-            path = out_dir / f"{stem}.{fmt}"
-            try:
-                out_dir.mkdir(parents=True, exist_ok=True)
-                fig.savefig(path, format=fmt, dpi=dpi, metadata=_METADATA[fmt])
-            except OSError as error:
-                raise OutputError(
-                    f"cannot write figure '{path}': {error.strerror or error}"
-                ) from error
-            written.append(path)
+            written.append(save_figure(fig, out_dir / f"{stem}.{fmt}", fmt, dpi))
     return written
+
+
+def save_figure(fig: Figure, path: Path, fmt: str, dpi: int) -> Path:
+    """Return ``path`` after saving ``fig`` there (its folder created), without time stamps.
+
+    :raises OutputError: the file cannot be written.
+    """
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fig.savefig(path, format=fmt, dpi=dpi, metadata=_METADATA[fmt])
+    except OSError as error:
+        raise OutputError(f"cannot write figure '{path}': {error.strerror or error}") from error
+    return path

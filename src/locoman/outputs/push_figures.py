@@ -11,11 +11,10 @@ from pathlib import Path
 import numpy as np
 from matplotlib.figure import Figure
 
-from locoman.errors import OutputError
 from locoman.sim.push import normal_force
 from locoman.sim.record import SimulationResult
 
-from .figures import _METADATA, _style, check_figure_settings
+from .figures import _style, check_figure_settings, save_figure
 
 
 def _force(ax, result: SimulationResult, contact_force: float) -> None:
@@ -75,12 +74,5 @@ def write_push_figures(
             ax = fig.add_subplot()
             plot(ax)
             ax.set_title(f"{title} ({result.info['surface']}, {result.info['speed_mps']} m/s)")
-            path = Path(out_dir) / f"{stem}.{fmt}"
-            try:
-                fig.savefig(path, format=fmt, dpi=dpi, metadata=_METADATA[fmt])
-            except OSError as error:
-                raise OutputError(
-                    f"cannot write figure '{path}': {error.strerror or error}"
-                ) from error
-            written.append(path)
+            written.append(save_figure(fig, Path(out_dir) / f"{stem}.{fmt}", fmt, dpi))
     return written
