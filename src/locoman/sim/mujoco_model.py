@@ -40,6 +40,7 @@ _WHEEL_SHAPES = ("collision cylinder", "collision sphere")
 WRIST_FORCE, WRIST_TORQUE = "wrist_force", "wrist_torque"
 """Names of the sensors a scene addition gives a wrist force/torque sensor: the plant reads
 them into :attr:`SensorReading.wrench <locoman.control.signals.SensorReading.wrench>`."""
+_JOINT_DOFS = {mujoco.mjtJoint.mjJNT_FREE: 6, mujoco.mjtJoint.mjJNT_BALL: 3}
 _FLOOR_BIT = 1  # contacts have it in contype, the floor in conaffinity: nothing else collides
 
 
@@ -312,6 +313,7 @@ def build_mujoco_model(
     joints = wheels + tuple(robot.arm_joints)
     _actuate(spec, joints)
     _operator_actuators(spec, robot.guided_frame)
+    robot_dofs = sum(_JOINT_DOFS.get(j.type, 1) for j in spec.joints)  # before the scene's
     for addition in additions:
         addition.add_to(spec)
     model = spec.compile()
@@ -322,7 +324,7 @@ def build_mujoco_model(
             f"MuJoCo's model of {robot.source} weighs {model.body_mass.sum():.6g} kg, the "
             f"controller's {mass:.6g} kg: the URDF and the loaded robot differ"
         )
-    joints_mj = model.nv - (0 if held else 6)  # without the free joint's 6 dofs
+    joints_mj = robot_dofs - (0 if held else 6)  # without the free joint's 6 dofs
     if joints_mj != robot.model.nv - 3:  # without the planar joint's 3
         raise ModelError(
             f"MuJoCo's model of {robot.source} has {joints_mj} joints beside the platform, the "

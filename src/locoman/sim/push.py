@@ -100,23 +100,18 @@ class PushDiagnostics(Diagnostics):
     _EXTRAS = ("contact_force", "in_contact", "contact_on_surface", "surface_pose")
     _COMMAND = {"surface_normal": np.full(2, np.nan), "measured_force": np.full(3, np.nan)}
 
-    def sample(self, plant, state, command, applied, action) -> dict:
-        """Return the record's values with the push channels added."""
-        values = super().sample(plant, state, command, applied, action)
+    def raw(self, state, command, applied, action) -> dict:
+        """Return the period's raw sample with the push channels added."""
+        values = super().raw(state, command, applied, action)
         values.update({k: state.extras[k] for k in self._EXTRAS})
         values.update({k: command.diagnostics.get(k, d) for k, d in self._COMMAND.items()})
         return values
 
-
-class PushRecorder(ArrayRecorder):
-    """Keeps every channel of the sample, the push channels too."""
-
-    def record(self, k: int, sample: dict) -> None:
-        """Store sample ``k``."""
-        if self.arrays is None:
-            self.arrays = {n: np.zeros((self.steps,) + np.shape(v)) for n, v in sample.items()}
-        for name, array in self.arrays.items():
-            array[k] = sample[name]
+    def derive(self, raw: dict, plant) -> dict:
+        """Return the record's channels, the push channels passed through."""
+        series = super().derive(raw, plant)
+        series.update({k: raw[k] for k in (*self._EXTRAS, *self._COMMAND)})
+        return series
 
 
 @dataclass
@@ -182,7 +177,7 @@ def run_push(settings: PushSettings | PushParts, progress=None) -> SimulationRes
     """Return the record of one push run (the push channels included in ``series``)."""
     parts = settings if isinstance(settings, PushParts) else build_push(settings)
     loop, s = parts.loop, parts.settings
-    recorder = PushRecorder(loop.steps)
+    recorder = ArrayRecorder(loop.steps, lambda raw: loop.diagnostics.derive(raw, loop.plant))
     wall = run_loop(loop, parts.initial, recorder, progress)
     info = {
         "application": "push", "surface": s.surface, "speed_mps": s.speed,
@@ -194,7 +189,7 @@ def run_push(settings: PushSettings | PushParts, progress=None) -> SimulationRes
     }  # fmt: skip
     return SimulationResult(
         time=np.arange(loop.steps) * loop.period,
-        series=recorder.arrays,
+        series=recorder.series(),
         reference=parts.reference,
         w_max=parts.reference.manipulability,
         wall_time_s=wall,
