@@ -143,7 +143,7 @@ def test_make_path_names_the_valid_paths_for_an_unknown_name():
 
 
 def cubic(t):
-    """A cubic in t per coordinate: the not-a-knot spline through its samples is itself."""
+    """A cubic in t per coordinate (any smooth test data)."""
     return np.column_stack([0.5 + 0.1 * t - 0.01 * t**3, -0.2 + 0.03 * t**2, 0.3 + 0.0 * t])
 
 
@@ -160,16 +160,36 @@ def csv_text(t, p, header=True):
 
 
 @pytest.mark.parametrize("header", [True, False])
-def test_csv_round_trip_reproduces_the_samples_and_interpolates_exactly(tmp_path, header):
+def test_csv_round_trip_reproduces_the_samples_and_a_straight_line_exactly(tmp_path, header):
     t = np.array([0.0, 0.4, 1.1, 1.5, 2.0, 3.2])
     file = write(tmp_path, csv_text(t, cubic(t), header))
     path = CsvPath.from_file(file)
     assert path.duration == pytest.approx(3.2)
     np.testing.assert_allclose(path.position(t), cubic(t), atol=1e-14)
-    between = np.linspace(0.0, 3.2, 57)
-    np.testing.assert_allclose(path.position(between), cubic(between), atol=1e-12)
     np.testing.assert_array_equal(path.position(10.0), path.position(3.2))
     assert path.source == str(file)
+    # Hermite interpolation with Fritsch-Carlson slopes is exact on data from a straight line
+    line = np.column_stack([0.2 + 0.3 * t, -0.1 * t, np.full_like(t, 0.4)])
+    between = np.linspace(0.0, 3.2, 57)
+    expected = np.column_stack([0.2 + 0.3 * between, -0.1 * between, np.full_like(between, 0.4)])
+    np.testing.assert_allclose(CsvPath(t, line).position(between), expected, atol=1e-14)
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_csv_path_never_leaves_the_bounding_box_of_its_samples(seed):
+    """A path with a 1 m step between two samples (where a C2 spline overshoots by about
+    a metre) and random samples elsewhere: every interpolated point stays in each cell's box."""
+    rng = np.random.default_rng(seed)
+    t = np.cumsum(rng.uniform(0.05, 1.0, 12))
+    p = rng.uniform(-0.2, 0.2, (12, 3))
+    p[6:, 0] += 1.0
+    path = CsvPath(t, p)
+    fine = np.linspace(0.0, path.duration, 4001)
+    points = path.position(fine)
+    cell = np.clip(np.searchsorted(path.times, fine, side="right") - 1, 0, t.size - 2)
+    low = np.minimum(p[cell], p[cell + 1])
+    high = np.maximum(p[cell], p[cell + 1])
+    assert np.all(points >= low - 1e-12) and np.all(points <= high + 1e-12)
 
 
 def test_csv_without_z_takes_the_default_and_time_starts_at_the_first_row(tmp_path):
@@ -208,7 +228,7 @@ GOOD = ["t,x,y", "0,0,0", "1,1,0", "2,2,0", "3,3,0"]
 @pytest.mark.parametrize(
     ("lines", "words"),
     [
-        (GOOD[:4], "too few rows: got 3, need >= 4"),
+        (GOOD[:2], "too few rows: got 1, need >= 2"),
         (GOOD[:3] + ["1,2,0"] + GOOD[4:], "line 4: time 1.0 is not greater than 1.0 on line 3"),
         (GOOD[:3] + ["0.5,2,0"] + GOOD[4:], "line 4: time 0.5 is not greater than 1.0 on line 3"),
         (GOOD[:2] + ["1,nan,0"] + GOOD[3:], "line 3, column 'x': value nan is not finite"),

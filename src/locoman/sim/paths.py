@@ -20,7 +20,7 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 
 import numpy as np
-from scipy.interpolate import CubicSpline
+from scipy.interpolate import PchipInterpolator
 
 from locoman.errors import TrajectoryError
 
@@ -28,7 +28,7 @@ BUILT_IN_PATHS = ("line", "slant", "curve")
 """Names :func:`make_path` resolves without a file."""
 
 _COLUMNS = ("t", "x", "y", "z")
-_MIN_ROWS = 4  # a not-a-knot cubic spline needs four points to be a true cubic
+_MIN_ROWS = 2  # a piecewise cubic Hermite interpolant needs two points
 _PLANE = np.eye(2, 3)  # embeds planar (x, y) offsets in world (x, y, z)
 
 
@@ -243,12 +243,15 @@ def path_targets(
 
 
 class CsvPath(OperatorPath):
-    """A path through samples (t, x, y, z), interpolated by a C2 cubic spline.
+    """A path through samples (t, x, y, z), interpolated by PCHIP, coordinate by coordinate.
 
     Time is measured from the first sample, so ``duration`` is the last time
-    minus the first.  A cubic spline (not PCHIP) is used because the
-    controller differentiates the path twice; a path with corners should be
-    sampled densely there to limit overshoot.
+    minus the first.  The piecewise cubic Hermite interpolant (Fritsch-Carlson)
+    is shape preserving: between two samples each coordinate stays between
+    their values, so the hand never leaves the samples' bounding box and a
+    jump in the data is not turned into an overshoot, as a C2 cubic spline
+    does.  It is C1: the controller's reference acceleration may step at a
+    sample, but stays bounded.
     """
 
     def __init__(self, times: np.ndarray, positions: np.ndarray, *, source: str = "arrays") -> None:
@@ -263,7 +266,7 @@ class CsvPath(OperatorPath):
         self.times = t - t[0]
         self.positions = p
         self.duration = float(self.times[-1])
-        self._spline = CubicSpline(self.times, p, axis=0)
+        self._spline = PchipInterpolator(self.times, p, axis=0)
 
     def _positions(self, times: np.ndarray) -> np.ndarray:
         return self._spline(times)
@@ -344,10 +347,10 @@ def _is_number(field: str) -> bool:
 
 
 def _check_samples(t: np.ndarray, p: np.ndarray, source: str, labels: Sequence[str]) -> None:
-    """Raise TrajectoryError unless there are >= 4 finite samples with increasing times."""
+    """Raise TrajectoryError unless there are >= 2 finite samples with increasing times."""
     if t.size < _MIN_ROWS:
         raise TrajectoryError(
-            f"{source}: too few rows: got {t.size}, need >= {_MIN_ROWS} for a cubic spline"
+            f"{source}: too few rows: got {t.size}, need >= {_MIN_ROWS} to make a path"
         )
     bad = ~np.isfinite(np.column_stack([t, p]))
     if bad.any():
