@@ -1,0 +1,47 @@
+"""Flags of a run that completed but whose results do not mean what they should.
+
+A run is flagged (and the ``locoman`` command exits with status 3, its
+results still written, ``metrics.json`` listing the flags under ``flags``)
+when, in its :func:`~locoman.outputs.report.metrics`:
+
+- the arm's end point was more than :data:`REACH_TOLERANCE` from the hand at
+  some time (``ee_tracking_error_max_m``): the hand left the arm's reach, or
+  the arm could not keep up;
+- the arm came within :data:`SINGULAR_RATIO` of a singular configuration
+  (``min_manipulability_ratio``): stretched out, it can no longer move freely;
+- the QP found no solution at some control step (``qp_failures > 0``);
+- a joint limit was exceeded by more than :data:`LIMIT_TOLERANCE`
+  (``max_limit_violation``).
+"""
+
+from __future__ import annotations
+
+REACH_TOLERANCE = 0.01
+"""Largest distance [m] between the arm's end point and the hand of an unflagged run."""
+
+SINGULAR_RATIO = 0.01
+"""Smallest w / w_max of an unflagged run."""
+
+LIMIT_TOLERANCE = 1e-6
+"""Largest joint limit violation [rad or m, rad/s, N m] of an unflagged run."""
+
+
+def run_flags(values: dict) -> list[str]:
+    """Return one sentence per flag of the run whose metrics are ``values`` (empty: not flagged)."""
+    flags = []
+    error = values.get("ee_tracking_error_max_m", 0.0)
+    if error > REACH_TOLERANCE:
+        flags.append(
+            f"the arm's end point was up to {error:.3g} m from the hand (more than "
+            f"{REACH_TOLERANCE} m): the hand left the arm's reach"
+        )
+    ratio = values.get("min_manipulability_ratio", 1.0)
+    if ratio < SINGULAR_RATIO:
+        flags.append(f"the arm reached a singular configuration (w/w_max = {ratio:.3g})")
+    failures = values.get("qp_failures", 0)
+    if failures > 0:
+        flags.append(f"the QP found no solution at {failures} control step(s)")
+    violation = values.get("max_limit_violation", 0.0)
+    if violation > LIMIT_TOLERANCE:
+        flags.append(f"a joint limit was exceeded by up to {violation:.3g}")
+    return flags

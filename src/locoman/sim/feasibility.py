@@ -1,0 +1,80 @@
+"""Up-front checks that the arm can follow an operator path at all.
+
+A run is refused (:class:`~locoman.errors.TrajectoryError`) before any work when
+
+- the path starts beyond the arm's reach from its base at the start
+  (``|p(0) - base| > reach``: the guided point cannot be put there);
+- the path's height leaves the arm's reach at some time (``|z(t) - z_base| >
+  reach``: the platform moves in the plane, so no driving brings it closer);
+- the path is faster than the platform can drive at some time (the speed over
+  one control period exceeds ``top_speed``): the arm would be dragged out of
+  reach;
+- a hand jump is longer than the arm's reach.
+
+The bounds come from :mod:`locoman.model.workspace`, with a margin of 1 mm and
+1e-9 relative so that a path exactly at a limit passes.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from locoman.errors import TrajectoryError
+from locoman.model.workspace import Workspace
+from locoman.sim.paths import OperatorPath
+
+_MARGIN = 1e-3
+"""Slack on the reach [m]."""
+
+
+def _name(path: OperatorPath) -> str:
+    source = getattr(path, "source", None)
+    return f"the path in {source}" if source else "the path"
+
+
+def check_path(path: OperatorPath, space: Workspace, duration: float, period: float) -> None:
+    """Return None if the arm can follow ``path`` for ``duration`` s, sampled every ``period``.
+
+    :raises TrajectoryError: naming the time, the value and the limit (see the module).
+    """
+    name = _name(path)
+    start = path.position(0.0)
+    distance = float(np.linalg.norm(start - space.base))
+    if distance > space.reach + _MARGIN:
+        raise TrajectoryError(
+            f"{name} starts at {np.round(start, 3).tolist()} m, {distance:.3g} m from the arm's "
+            f"base at {np.round(space.base, 3).tolist()} m, but the arm reaches at most "
+            f"{space.reach:.3f} m; start the path within reach (the hand's start is where the "
+            "arm's guided point is at the start)"
+        )
+    times = np.arange(int(np.floor(duration / period)) + 1) * period
+    points = path.position(times)
+    height = np.abs(points[:, 2] - space.base[2])
+    k = int(np.argmax(height))
+    if height[k] > space.reach + _MARGIN:
+        raise TrajectoryError(
+            f"{name} is at height z = {points[k, 2]:.3f} m at t = {times[k]:.2f} s, "
+            f"{height[k]:.3g} m from the arm's base height {space.base[2]:.3f} m; the arm "
+            f"reaches at most {space.reach:.3f} m"
+        )
+    if len(times) > 1:
+        speed = np.linalg.norm(np.diff(points, axis=0), axis=1) / period
+        k = int(np.argmax(speed))
+        if speed[k] > space.top_speed * (1.0 + 1e-9):
+            raise TrajectoryError(
+                f"{name} moves at {speed[k]:.3g} m/s at t = {times[k]:.2f} s, faster than "
+                f"the platform's top speed {space.top_speed:.3g} m/s; slow the path down"
+            )
+
+
+def check_jump(jump: np.ndarray, space: Workspace) -> None:
+    """Return None if a hand jump of ``jump`` (3,) [m] stays within the arm's reach.
+
+    :raises TrajectoryError: the jump is longer than the reach.
+    """
+    size = float(np.linalg.norm(jump))
+    if not np.isfinite(size) or size > space.reach:
+        raise TrajectoryError(
+            f"a hand jump of {size:.3g} m is longer than the arm's reach {space.reach:.3f} m; "
+            "the arm cannot follow it"
+        )
