@@ -78,8 +78,21 @@ def check_figure_settings(fmt: str, dpi: int) -> None:
         raise ParameterError(
             f"unknown figure format '{fmt}'; choose one of {', '.join(FIGURE_FORMATS)}"
         )
-    if isinstance(dpi, bool) or not isinstance(dpi, int) or dpi <= 0:
-        raise ParameterError(f"figure dpi must be a positive integer, got {dpi!r}")
+    low, high = DPI_RANGE
+    if isinstance(dpi, bool) or not isinstance(dpi, int) or not low <= dpi <= high:
+        raise ParameterError(
+            f"figure dpi must be an integer in [{low}, {high}], got {dpi!r} (a figure at "
+            f"{high} dpi is already {_pixels(high) / 1e6:.0f} megapixels)"
+        )
+
+
+DPI_RANGE = (10, 1200)
+"""Accepted figure resolutions [dots/inch]: beyond 1200 a figure's raster takes gigabytes."""
+
+
+def _pixels(dpi: int) -> float:
+    width, height = _RC["figure.figsize"]
+    return width * height * dpi**2
 
 
 def figure_stem(name: str, scenario: str | None) -> str:
