@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import math
 import numbers
+import os
 from abc import ABC, abstractmethod
 from collections.abc import Callable, Sequence
 from pathlib import Path
@@ -286,7 +287,11 @@ class CsvPath(OperatorPath):
         problem is reported with the file and the line.
         """
         file = Path(path)
-        if not file.is_file():
+        try:
+            is_file = file.is_file()
+        except OSError as exc:  # e.g. a name longer than the file system allows
+            raise TrajectoryError(f"operator path file {str(file)[:80]!r}: {exc.strerror}") from exc
+        if not is_file:
             raise TrajectoryError(
                 f"operator path file {str(file)!r} does not exist or is not a file; "
                 f"give a CSV file with columns t,x,y[,z] or one of {', '.join(BUILT_IN_PATHS)}"
@@ -386,7 +391,7 @@ def make_path(
     builders = {"line": line_path, "slant": slant_path, "curve": curve_path}
     if name in builders:
         return builders[name](p0, speed, duration)
-    if not (name.lower().endswith(".csv") or Path(name).exists()):
+    if not (name.lower().endswith(".csv") or os.path.exists(name)):
         raise TrajectoryError(
             f"unknown path {name!r}: valid names are "
             f"{', '.join(repr(n) for n in BUILT_IN_PATHS)}, or the name of a .csv file"
