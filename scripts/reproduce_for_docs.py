@@ -22,7 +22,7 @@ def run() -> int:
         if code:
             return code
         staging = Path(tempfile.mkdtemp(dir=DOCS.parent, prefix=".results-"))
-        for scenario in sorted(Path(tmp).iterdir()):
+        for scenario in sorted(p for p in Path(tmp).iterdir() if p.is_dir()):
             target = staging / scenario.name
             target.mkdir()
             for item in scenario.iterdir():

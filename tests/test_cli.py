@@ -140,7 +140,7 @@ def test_reproduce_writes_results_and_refuses_to_overwrite(capsys, tmp_path):
 
 def test_simulate_with_a_csv_path(capsys, tmp_path):
     csv = tmp_path / "path.csv"
-    rows = ["t,x,y"] + [f"{t * 0.5},{0.82 + 0.02 * t},{0.01 * t * t}" for t in range(12)]
+    rows = ["t,x,y"] + [f"{t * 0.5},{0.62 + 0.02 * t},{0.01 * t * t}" for t in range(12)]
     csv.write_text("\n".join(rows) + "\n")
     out = tmp_path / "sim"
     code, text, _ = run(

@@ -10,8 +10,8 @@ import pytest
 from conftest import assert_close
 from test_report import synthetic_result
 
-from locoman.outputs import figures
 from locoman.errors import ParameterError
+from locoman.outputs import figures
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 

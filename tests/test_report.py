@@ -1,20 +1,18 @@
-"""Metrics against closed forms of a hand-built run; atomic, refusing, replacing output writes."""
+"""Metrics against closed forms of a hand-built run, and the summary table."""
 
 from __future__ import annotations
 
 import json
 import math
-import os
 import statistics
-from pathlib import Path
 
 import numpy as np
 import pytest
 from conftest import assert_close
 
-from locoman.outputs import figures, report
-from locoman.errors import LocomanError, OutputError, ParameterError
+from locoman.errors import LocomanError, ParameterError
 from locoman.model.reference import ReferencePoint
+from locoman.outputs import report
 from locoman.sim.simulation import SimulationResult
 
 STEPS, PERIOD, W_MAX = 200, 0.05, 0.08
@@ -142,146 +140,6 @@ def test_end_point_residual_is_the_tip_to_hand_distance():
     result.arm_tip = result.hand + residual[:, None] * np.array([0.48, 0.6, 0.64])
     m = report.metrics(result)
     assert_close(m["ee_tracking_error_max_m"], residual.max(), 1e-15, "IK residual")
-
-
-def _expected_files(fmt: str = "png") -> set[str]:
-    numbered = zip(range(3, 9), figures.FIGURES, strict=True)
-    return {"metrics.json", "timeseries.csv"} | {f"fig{n:02d}_{s}.{fmt}" for n, s in numbered}
-
-
-def _leftovers(parent: Path) -> list[str]:
-    return [p.name for p in parent.iterdir() if p.name.startswith(".locoman-")]
-
-
-def test_write_outputs_writes_metrics_series_and_figures(tmp_path):
-    result = synthetic_result()
-    out = report.write_outputs(result, tmp_path / "run", name="line")
-    assert {p.name for p in out.iterdir()} == _expected_files()
-    values = json.loads((out / "metrics.json").read_text())
-    assert values["scenario"] == "line"
-    assert values["max_tracking_error_m"] == report.metrics(result)["max_tracking_error_m"]
-    lines = (out / "timeseries.csv").read_text().splitlines()
-    header = lines[0].split(",")
-    assert header[:8] == [
-        "t_s",
-        "x_c_m",
-        "y_c_m",
-        "phi_rad",
-        "theta_r_rad",
-        "theta_l_rad",
-        "nu_r_radps",
-        "nu_l_radps",
-    ]
-    assert header[8:10] == ["arm1_rad", "arm2_rad"]
-    table = np.loadtxt(out / "timeseries.csv", delimiter=",", skiprows=1)
-    assert table.shape == (STEPS, len(header))
-    assert_close(table[:, header.index("phi_rad")], result.platform[:, 2], 1e-9, "phi column")
-    assert_close(
-        table[:, header.index("w_ratio")], manipulability_ratio(result.time), 1e-9, "w ratio column"
-    )
-    assert not _leftovers(tmp_path)
-
-
-def test_output_directory_gets_the_usual_permissions(tmp_path):
-    out = report.write_outputs(synthetic_result(), tmp_path / "run", figures=False)
-    mask = os.umask(0o022)
-    os.umask(mask)
-    assert out.stat().st_mode & 0o777 == 0o777 & ~mask
-
-
-def test_write_outputs_without_figures(tmp_path):
-    out = report.write_outputs(synthetic_result(), tmp_path / "run", figures=False)
-    assert {p.name for p in out.iterdir()} == {"metrics.json", "timeseries.csv"}
-
-
-def test_failure_mid_write_leaves_nothing(tmp_path, monkeypatch):
-    def broken(*args, **kwargs):
-        raise RuntimeError("figure failed")
-
-    monkeypatch.setattr(report._figures, "paper_figures", broken)
-    with pytest.raises(RuntimeError, match="figure failed"):
-        report.write_outputs(synthetic_result(), tmp_path / "run", name="line")
-    assert not (tmp_path / "run").exists()
-    assert not _leftovers(tmp_path)
-
-
-@pytest.fixture
-def previous_run(tmp_path) -> Path:
-    """Return an output directory holding one file from an earlier run."""
-    out = tmp_path / "run"
-    out.mkdir()
-    (out / "old.txt").write_text("previous run")
-    return out
-
-
-def test_failure_while_replacing_keeps_the_old_directory(tmp_path, previous_run, monkeypatch):
-    out = previous_run
-    monkeypatch.setattr(report._figures, "paper_figures", lambda *a, **k: 1 / 0)
-    with pytest.raises(ZeroDivisionError):
-        report.write_outputs(synthetic_result(), out, force=True)
-    assert [p.name for p in out.iterdir()] == ["old.txt"]
-    assert not _leftovers(tmp_path)
-
-
-def test_existing_directory_is_refused_without_force(tmp_path, previous_run):
-    out = previous_run
-    with pytest.raises(OutputError, match=r"already exists and is not empty; pass --force"):
-        report.write_outputs(synthetic_result(), out)
-    assert [p.name for p in out.iterdir()] == ["old.txt"]
-    assert not _leftovers(tmp_path)
-
-
-def test_existing_directory_is_replaced_with_force(tmp_path, previous_run):
-    out = previous_run
-    report.write_outputs(synthetic_result(), out, force=True, name="line")
-    assert {p.name for p in out.iterdir()} == _expected_files()
-    assert not _leftovers(tmp_path)
-
-
-def test_empty_existing_directory_is_used(tmp_path):
-    out = tmp_path / "run"
-    out.mkdir()
-    report.write_outputs(synthetic_result(), out, figures=False)
-    assert (out / "metrics.json").is_file()
-
-
-def test_missing_parents_are_created(tmp_path):
-    out = report.write_outputs(synthetic_result(), tmp_path / "a" / "b" / "run", figures=False)
-    assert (out / "timeseries.csv").is_file()
-
-
-def test_parent_under_a_regular_file_is_an_output_error(tmp_path):
-    blocker = tmp_path / "file.txt"
-    blocker.write_text("not a directory")
-    with pytest.raises(OutputError, match="file.txt"):
-        report.check_output_dir(blocker / "sub" / "run", force=False)
-    with pytest.raises(OutputError, match="file.txt"):
-        report.write_outputs(synthetic_result(), blocker / "run")
-
-
-def test_output_path_that_is_a_file_is_refused(tmp_path):
-    blocker = tmp_path / "run"
-    blocker.write_text("a file")
-    with pytest.raises(OutputError, match="is not a directory"):
-        report.check_output_dir(blocker, force=True)
-
-
-@pytest.mark.skipif(os.geteuid() == 0, reason="root can write in read-only directories")
-def test_read_only_parent_is_an_output_error(tmp_path):
-    parent = tmp_path / "locked"
-    parent.mkdir()
-    parent.chmod(0o500)
-    try:
-        with pytest.raises(OutputError, match="cannot write in .*locked"):
-            report.check_output_dir(parent / "run", force=False)
-    finally:
-        parent.chmod(0o700)
-
-
-def test_bad_figure_format_is_refused_before_any_work(tmp_path):
-    with pytest.raises(ParameterError, match="png, svg, pdf"):
-        report.write_outputs(synthetic_result(), tmp_path / "run", figure_format="jpg")
-    assert not (tmp_path / "run").exists() and not _leftovers(tmp_path)
 
 
 def test_summary_table_has_one_row_per_scenario():

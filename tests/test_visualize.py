@@ -9,6 +9,9 @@ from __future__ import annotations
 import base64
 import os
 import re
+import subprocess
+import sys
+import time
 from pathlib import Path
 
 import numpy as np
@@ -20,6 +23,7 @@ from conftest import assert_close, cached_robot
 from locoman.errors import OutputError, ParameterError
 from locoman.model.constraints import joint_axis
 from locoman.model.reference import reference_point
+from locoman.outputs.run_dir import HTML_MARKER
 from locoman.outputs.scene import MESHES, TRAIL_SEGMENTS_PER_SECOND, drawn_geometry, joint_node
 from locoman.outputs.visualize import RunViewer, write_html
 from locoman.sim.paths import line_path
@@ -201,7 +205,7 @@ def test_step_shows_the_run_live(robot, result):
 
 def test_write_html_replaces_the_file_atomically(tmp_path, robot, result, monkeypatch):
     target = tmp_path / "run.html"
-    target.write_text("old page")
+    target.write_bytes(HTML_MARKER + b"old page")
     before = meshcat_servers()
 
     def broken_replace(src, dst):
@@ -210,13 +214,14 @@ def test_write_html_replaces_the_file_atomically(tmp_path, robot, result, monkey
     with monkeypatch.context() as patch:
         patch.setattr(os, "replace", broken_replace)
         with pytest.raises(OutputError, match="run.html.*No space left"):
-            write_html(result, robot, target, fps=10)
-    assert target.read_text() == "old page"
+            write_html(result, robot, target, fps=10, force=True)
+    assert target.read_bytes() == HTML_MARKER + b"old page"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["run.html"]
-    assert write_html(result, robot, target, fps=10) == target
+    assert write_html(result, robot, target, fps=10, force=True) == target
     assert sorted(p.name for p in tmp_path.iterdir()) == ["run.html"]
     page = target.read_text(encoding="utf-8")
-    assert page.lstrip().startswith("<!DOCTYPE html>")
+    marker = HTML_MARKER.decode()
+    assert page.startswith(marker) and page[len(marker) :].lstrip().startswith("<!DOCTYPE html>")
     assert any(c["type"] == "set_animation" for c in commands(page))
     assert meshcat_servers() == before
     size = target.stat().st_size
@@ -224,9 +229,48 @@ def test_write_html_replaces_the_file_atomically(tmp_path, robot, result, monkey
     assert size < 1.5e6
 
 
-def test_write_html_names_a_missing_folder(tmp_path, robot, result):
+def test_write_html_names_a_missing_folder_before_any_server_starts(tmp_path, robot, result):
+    before = meshcat_servers()
     with pytest.raises(OutputError, match="no-such-folder"):
         write_html(result, robot, tmp_path / "no-such-folder" / "run.html", fps=5)
+    assert meshcat_servers() == before and not (tmp_path / "no-such-folder").exists()
+
+
+ORPHAN = """
+import sys
+from locoman.outputs.visualize import RunViewer
+from locoman.model.robot import load_robot
+viewer = RunViewer(load_robot("planar2"))
+print(viewer.server.pid, flush=True)
+sys.stdin.read()
+"""
+
+
+def _running(pid: int) -> bool:
+    try:
+        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+    except OSError:
+        return False
+    return state != "Z"
+
+
+def test_the_server_ends_with_a_run_that_is_killed():
+    """SIGKILL runs no clean-up code: the kernel's parent-death signal ends the server."""
+    run = subprocess.Popen(
+        [sys.executable, "-c", ORPHAN], stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True
+    )
+    try:
+        server = int(run.stdout.readline())
+        assert _running(server)
+    finally:
+        run.kill()
+        run.wait(timeout=10)
+        run.stdout.close()
+        run.stdin.close()
+    deadline = time.monotonic() + 10.0
+    while _running(server) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert not _running(server)
 
 
 def test_bad_arguments_are_refused_before_any_server_starts(robot, result):

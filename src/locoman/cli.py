@@ -2,20 +2,27 @@
 
 Every command's work is a library call; errors a user can cause are
 :class:`~locoman.errors.LocomanError`, printed as one line with exit status 2.
+Exit statuses and signals: :mod:`locoman.terminal`.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
+import math
+import os
 import sys
-from pathlib import Path
 
-import numpy as np
-
-from locoman.errors import LocomanError
-
-SCENARIOS = ("line", "slant", "curve")
+from locoman import cli_runs
+from locoman.errors import LocomanError, OutputExistsError
+from locoman.terminal import (
+    EXIT_BAD_INPUT,
+    EXIT_BROKEN_PIPE,
+    Interrupted,
+    say,
+    signals_as_interrupts,
+)
 
 
 class _Parser(argparse.ArgumentParser):
@@ -25,22 +32,23 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"locoman: error: {message} (see '{hint}')\n")
 
 
-class Progress:
-    """A one-line progress bar on stderr (silent when stderr is not a terminal, but at 100 %)."""
+def _number(kind: type, low: float, what: str):
+    """Return an argparse type: a finite ``kind`` >= ``low`` (> 0 when ``low`` is 0.0)."""
 
-    def __init__(self, label: str, width: int = 30) -> None:
-        self.label, self.width, self.shown = label, width, -1
+    def parse(text: str):
+        try:
+            value = kind(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r} is not {what}") from None
+        if not math.isfinite(value) or value < low or (low == 0.0 and value == 0.0):
+            raise argparse.ArgumentTypeError(f"{text!r} is not {what}")
+        return value
 
-    def __call__(self, fraction: float) -> None:
-        percent = int(100 * fraction)
-        if percent == self.shown or (not sys.stderr.isatty() and percent < 100):
-            return
-        self.shown = percent
-        filled = int(self.width * fraction)
-        bar = "#" * filled + "-" * (self.width - filled)
-        end = "\n" if percent >= 100 else ""
-        sys.stderr.write(f"\r{self.label:>8} [{bar}] {percent:3d}%{end}")
-        sys.stderr.flush()
+    return parse
+
+
+_POSITIVE = _number(float, 0.0, "a finite number > 0")
+_COUNT = _number(int, 1, "an integer >= 1")
 
 
 def _cmd_info(args: argparse.Namespace) -> int:
@@ -89,151 +97,6 @@ def _cmd_check_urdf(args: argparse.Namespace) -> int:
     return 0
 
 
-def _settings(args: argparse.Namespace):
-    """Return the SimulationSettings the command line asks for (validated)."""
-    from locoman.control.measurement import MeasurementFaults
-    from locoman.control.smoothing import SmoothingSettings
-    from locoman.sim.faults import PlatformFaults
-    from locoman.sim.simulation import SimulationSettings
-
-    return SimulationSettings(
-        delay=args.delay,
-        smoothing=SmoothingSettings(window=args.window, degree=args.degree),
-        faults=MeasurementFaults(noise_std=args.noise, drop_probability=args.drop, seed=args.seed),
-        platform_faults=PlatformFaults(
-            wheel_torque_limit=args.wheel_torque_limit,
-            stale_odometry=tuple(args.stale_odometry) if args.stale_odometry else None,
-        ),
-    )
-
-
-def _qp_settings(args: argparse.Namespace):
-    """Return the QpSettings the command line asks for (validated)."""
-    from locoman.control.qp import QpSettings, TaskWeights
-    from locoman.control.qp.solvers import check_solver
-    from locoman.control.smoothing import SmoothingSettings
-    from locoman.errors import ParameterError
-
-    unsupported = [
-        flag for flag, given in (
-            ("--drop", args.drop), ("--noise", args.noise),
-            ("--stale-odometry", args.stale_odometry), ("--hand-jump", args.hand_jump),
-        ) if given
-    ]  # fmt: skip
-    if unsupported:
-        raise ParameterError(
-            f"{', '.join(unsupported)} work with --controller paper only; drop them or use "
-            "the paper controller"
-        )
-    check_solver(args.solver)
-    weights = TaskWeights() if args.manipulability else TaskWeights(manipulability=0.0)
-    return QpSettings(
-        delay=args.delay,
-        smoothing=SmoothingSettings(window=args.window, degree=args.degree),
-        solver=args.solver,
-        weights=weights,
-        wheel_torque_limit=args.wheel_torque_limit,
-    )
-
-
-def _check_html(path: str | None, force: bool) -> Path | None:
-    from locoman.errors import OutputError
-
-    if path is None:
-        return None
-    html = Path(path)
-    if html.exists() and not force:
-        raise OutputError(f"'{html}' already exists; pass --force to replace it or choose another")
-    if html.exists() and html.is_dir():
-        raise OutputError(f"'{html}' is a directory; give a file name for --html")
-    return html
-
-
-def _run(
-    args: argparse.Namespace, arm, trajectory: str, out: Path, label: str, html: Path | None
-) -> dict:
-    """Validate everything, simulate, write the outputs; return the run's metrics."""
-    from locoman.model.reference import arm_configuration, reference_point
-    from locoman.model.robot import load_robot
-    from locoman.outputs.figures import check_figure_settings
-    from locoman.outputs.report import check_output_dir, metrics, write_outputs
-    from locoman.sim.paths import make_path
-    from locoman.sim.simulation import simulate
-
-    qp = getattr(args, "controller", "paper") == "qp"
-    settings = _qp_settings(args) if qp else _settings(args)
-    check_figure_settings(args.format, args.dpi)
-    check_output_dir(out, args.force)
-    robot = load_robot(arm, ee=getattr(args, "ee", None))
-    ref = reference_point(robot)
-    frame = robot.ee_frame_id if qp else robot.guided_frame_id
-    start = robot.frame_placement(arm_configuration(robot, ref.arm_configuration), frame)
-    duration = getattr(args, "duration", None)
-    path = make_path(trajectory, start.translation.copy(), duration=duration or 20.0)
-    if args.hand_jump:
-        from locoman.sim.faults import HandJerk
-
-        at, dx, dy = args.hand_jump
-        path = HandJerk(path, at, np.array([dx, dy, 0.0]))
-    if qp:
-        from locoman.sim.wholebody import simulate_qp as run
-    else:
-        run = simulate
-    result = run(
-        robot, path, duration=duration, settings=settings, reference=ref, progress=Progress(label)
-    )
-    write_outputs(
-        result,
-        out,
-        force=args.force,
-        name=label if label in SCENARIOS else "",
-        figure_format=args.format,
-        dpi=args.dpi,
-    )
-    if html is not None:
-        from locoman.outputs.visualize import write_html
-
-        write_html(result, robot, html, meshes=args.html_meshes)
-    return metrics(result)
-
-
-def _html_for(html: Path | None, name: str, several: bool) -> Path | None:
-    if html is None or not several:
-        return html
-    return html.with_name(f"{html.stem}_{name}{html.suffix or '.html'}")
-
-
-def _cmd_reproduce(args: argparse.Namespace) -> int:
-    from locoman.outputs.report import check_output_dir, summary_table
-
-    names = SCENARIOS if args.scenario == "all" else (args.scenario,)
-    out = Path(args.out)
-    _settings(args)
-    html = _check_html(args.html, args.force)
-    several = len(names) > 1
-    for name in names:
-        check_output_dir(out / name, args.force)
-        _check_html(str(_html_for(html, name, several)) if html else None, args.force)
-    rows = {
-        name: _run(args, "planar2", name, out / name, name, _html_for(html, name, several))
-        for name in names
-    }
-    print(summary_table(rows))
-    print(f"results in {out}/<scenario>/ (metrics.json, timeseries.csv, figures)")
-    return 0
-
-
-def _cmd_simulate(args: argparse.Namespace) -> int:
-    from locoman.outputs.report import summary_table
-
-    name = Path(args.trajectory).stem if args.trajectory not in SCENARIOS else args.trajectory
-    html = _check_html(args.html, args.force)
-    row = _run(args, args.arm, args.trajectory, Path(args.out), name, html)
-    print(summary_table({name: row}))
-    print(f"results in {args.out}/")
-    return 0
-
-
 def _cmd_bench(args: argparse.Namespace) -> int:
     from locoman.bench import run_benchmarks
 
@@ -258,7 +121,7 @@ def _add_run_options(parser: argparse.ArgumentParser) -> None:
     )
     faults = parser.add_argument_group("faults (recorded in metrics.json)")
     faults.add_argument("--drop", type=float, default=0.0, help="probability of losing a sample")
-    faults.add_argument("--seed", type=int, default=0, help="seed of the noise and drops")
+    faults.add_argument("--seed", type=int, help="seed of the noise and drops (default 0)")
     faults.add_argument("--wheel-torque-limit", type=float, help="saturate wheel torques [N m]")
     faults.add_argument(
         "--stale-odometry",
@@ -279,13 +142,15 @@ def _add_run_options(parser: argparse.ArgumentParser) -> None:
         help="also write the run as one self-contained, offline-playable HTML animation",
     )  # fmt: skip
     parser.add_argument(
-        "--html-meshes", choices=("visual", "collision"), default="visual",
-        help="meshes drawn in the HTML animation (collision: much smaller pages for "
-        "example-robot-data arms)",
+        "--html-meshes", choices=("visual", "collision"),
+        help="meshes drawn in the HTML animation (default visual; collision: much smaller "
+        "pages for example-robot-data arms)",
     )  # fmt: skip
     parser.add_argument("--format", default="png", help="figure format: png, svg or pdf")
     parser.add_argument("--dpi", type=int, default=150, help="figure resolution [dots/inch]")
-    parser.add_argument("--force", action="store_true", help="replace existing results")
+    parser.add_argument(
+        "--force", action="store_true", help="replace a previous locoman result (never other files)"
+    )
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -301,52 +166,73 @@ def build_parser() -> argparse.ArgumentParser:
     check.add_argument("path", help="URDF file whose root link is the platform")
     check.add_argument("--wheels", nargs=2, metavar=("RIGHT_JOINT", "LEFT_JOINT"), required=True)
     check.add_argument("--ee", help="end-effector frame (default: the last frame)")
-    check.add_argument("--wheel-radius", type=float, help="wheel radius [m] if no cylinder")
+    check.add_argument("--wheel-radius", type=_POSITIVE, help="wheel radius [m] if no cylinder")
     check.set_defaults(func=_cmd_check_urdf)
 
     rep = sub.add_parser("reproduce", help="run the paper's section 5 simulations")
     rep.add_argument("--out", default="out/reproduce", help="output directory")
-    rep.add_argument("--scenario", choices=(*SCENARIOS, "all"), default="all")
+    rep.add_argument("--scenario", choices=(*cli_runs.SCENARIOS, "all"), default="all")
     _add_run_options(rep)
-    rep.set_defaults(func=_cmd_reproduce)
+    rep.set_defaults(func=cli_runs.reproduce)
 
     sim = sub.add_parser("simulate", help="one scenario with any arm")
     sim.add_argument("--arm", default="planar2", help="arm name or URDF path")
     sim.add_argument("--ee", help="end-effector frame (required with a URDF path)")
     sim.add_argument("--trajectory", default="line", help="line, slant, curve or PATH.csv")
-    sim.add_argument("--duration", type=float, help="simulated time [s] (default 20)")
+    sim.add_argument("--duration", type=_POSITIVE, help="simulated time [s] (default 20)")
     sim.add_argument("--out", default="out/simulate", help="output directory")
     sim.add_argument(
         "--controller", choices=("paper", "qp"), default="paper",
         help="paper: the decoupled law with the passive arm; qp: the whole-body QP",
     )  # fmt: skip
-    sim.add_argument("--solver", default="daqp", help="QP solver (qp controller)")
+    sim.add_argument("--solver", help="QP solver of the qp controller (default daqp)")
     sim.add_argument(
         "--no-manipulability", dest="manipulability", action="store_false",
         help="switch the QP's manipulability task off",
     )  # fmt: skip
     _add_run_options(sim)
-    sim.set_defaults(func=_cmd_simulate)
+    sim.set_defaults(func=cli_runs.simulate)
 
     bench = sub.add_parser("bench", help="time the control step and a whole scenario")
     bench.add_argument("--json", action="store_true", help="print one JSON object")
-    bench.add_argument("--repeats", type=int, default=2000, help="timed control steps")
+    bench.add_argument("--repeats", type=_COUNT, default=2000, help="timed control steps")
     bench.set_defaults(func=_cmd_bench)
     return parser
 
 
+def _message(exc: LocomanError) -> str:
+    if isinstance(exc, OutputExistsError):
+        return f"{exc}; pass --force to replace it, or choose another path"
+    return str(exc)
+
+
+def _quiet_stdout() -> None:
+    """Point stdout at /dev/null, so that the interpreter's last flush cannot fail again."""
+    with contextlib.suppress(OSError, ValueError):
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+
+
 def main(argv: list[str] | None = None) -> int:
-    """Run the ``locoman`` command; return its exit status."""
-    args = build_parser().parse_args(argv)
-    try:
-        return args.func(args)
-    except LocomanError as exc:
-        message = " ".join(str(exc).split())
-        print(f"locoman: error: {message}", file=sys.stderr)
-        return 2
-    except KeyboardInterrupt:
-        print("locoman: interrupted", file=sys.stderr)
-        return 130
+    """Run the ``locoman`` command; return its exit status (see :mod:`locoman.terminal`)."""
+    with signals_as_interrupts():
+        try:
+            args = build_parser().parse_args(argv)
+            status = args.func(args)
+            sys.stdout.flush()
+            return status
+        except LocomanError as exc:
+            say(f"error: {_message(exc)}")
+            return EXIT_BAD_INPUT
+        except BrokenPipeError:
+            _quiet_stdout()
+            say("error: standard output was closed before everything was printed")
+            return EXIT_BROKEN_PIPE
+        except Interrupted as exc:
+            say(f"interrupted ({exc}); nothing half-written is left")
+            return exc.exit_status
+        except KeyboardInterrupt:
+            say("interrupted; nothing half-written is left")
+            return 130
 
 
 def console_main() -> None:

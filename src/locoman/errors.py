@@ -46,3 +46,7 @@ class SolverError(LocomanError):
 
 class OutputError(LocomanError):
     """Results cannot be written where the user asked."""
+
+
+class OutputExistsError(OutputError):
+    """An output path already holds something that replacing was not allowed to remove."""

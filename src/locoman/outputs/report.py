@@ -1,29 +1,17 @@
-"""Scalar metrics of a run, and its output directory: metrics, time series, figures.
+"""Scalar metrics of a run, its time series table and the summary table.
 
-:func:`write_outputs` writes everything into a temporary sibling of the output
-directory and renames it into place, so an interrupted or failed write leaves
-either the old directory or nothing, never a half-written one.
-:func:`check_output_dir` makes the same up-front checks so a caller can fail
-before a long simulation rather than after it.
+The result directory that holds them is written by :mod:`locoman.outputs.run_dir`.
 """
 
 from __future__ import annotations
 
 import dataclasses
-import json
 import math
-import os
-import shutil
-import tempfile
-from pathlib import Path
 
 import numpy as np
 
-from locoman.errors import LocomanError, OutputError, ParameterError
-from locoman.outputs import figures as _figures
+from locoman.errors import LocomanError, ParameterError
 from locoman.sim.simulation import SimulationResult
-
-_TEMP_PREFIX = ".locoman-"
 
 
 def _check_finite(result: SimulationResult) -> None:
@@ -147,121 +135,6 @@ def timeseries(result: SimulationResult) -> np.ndarray:
         result.torques, result.outer, result.output_acceleration,
         result.constraint_violation, result.holonomic,
     ])  # fmt: skip
-
-
-def _umask() -> int:
-    mask = os.umask(0o022)
-    os.umask(mask)
-    return mask
-
-
-def _os_reason(error: OSError) -> str:
-    return error.strerror or str(error)
-
-
-def check_output_dir(out_dir: Path, force: bool) -> None:
-    """Return None if ``out_dir`` can be written (replaced only if ``force``).
-
-    Creates the parent directories and a temporary directory in the parent
-    (removed again) to prove it is writable.
-
-    :raises OutputError: ``out_dir`` is a file, or exists non-empty without
-        ``force``, or its parent cannot be created or written.
-    """
-    out_dir = Path(out_dir)
-    if out_dir.exists() or out_dir.is_symlink():
-        if not out_dir.is_dir():
-            raise OutputError(
-                f"output path '{out_dir}' exists and is not a directory; choose another --out"
-            )
-        if any(out_dir.iterdir()) and not force:
-            raise OutputError(
-                f"output directory '{out_dir}' already exists and is not empty; pass --force "
-                "to replace it or choose another --out"
-            )
-    parent = out_dir.absolute().parent
-    try:
-        parent.mkdir(parents=True, exist_ok=True)
-    except OSError as error:
-        raise OutputError(
-            f"cannot create the output directory's parent '{parent}': {_os_reason(error)}"
-        ) from error
-    try:
-        os.rmdir(tempfile.mkdtemp(dir=parent, prefix=_TEMP_PREFIX))
-    except OSError as error:
-        raise OutputError(f"cannot write in '{parent}': {_os_reason(error)}") from error
-
-
-def write_outputs(
-    result: SimulationResult,
-    out_dir: Path,
-    *,
-    figures: bool = True,
-    force: bool = False,
-    figure_format: str = "png",
-    dpi: int = 150,
-    name: str = "",
-    settle_time: float = 5.0,
-) -> Path:
-    """Return ``out_dir`` after writing ``metrics.json``, ``timeseries.csv`` and the figures.
-
-    Everything is written into a temporary sibling directory first, then renamed
-    into place; with ``force`` an existing directory is replaced only once the
-    new one is complete.  On any failure nothing new is left behind.
-
-    :param name: scenario name; ``line``, ``slant`` and ``curve`` number the
-        figures as the paper does.  Stored in ``metrics.json`` as ``scenario``.
-    :raises OutputError: the directory cannot be written (see :func:`check_output_dir`).
-    """
-    out_dir = Path(out_dir)
-    check_output_dir(out_dir, force)
-    if figures:
-        _figures.check_figure_settings(figure_format, dpi)
-    values = metrics(result, settle_time)
-    values["scenario"] = name
-    parent = out_dir.absolute().parent
-    try:
-        staging = Path(tempfile.mkdtemp(dir=parent, prefix=_TEMP_PREFIX))
-    except OSError as error:
-        raise OutputError(f"cannot write in '{parent}': {_os_reason(error)}") from error
-    try:
-        staging.chmod(0o777 & ~_umask())  # mkdtemp makes it private; the result should not be
-        (staging / "metrics.json").write_text(json.dumps(values, indent=2, sort_keys=True) + "\n")
-        np.savetxt(
-            staging / "timeseries.csv",
-            timeseries(result),
-            delimiter=",",
-            fmt="%.10g",
-            header=",".join(timeseries_columns(result.arm.shape[1])),
-            comments="",
-        )
-        if figures:
-            _figures.paper_figures(result, name or None, staging, figure_format, dpi)
-        _swap_into_place(staging, out_dir)
-    except OSError as error:
-        shutil.rmtree(staging, ignore_errors=True)
-        raise OutputError(f"cannot write '{out_dir}': {_os_reason(error)}") from error
-    except BaseException:
-        shutil.rmtree(staging, ignore_errors=True)
-        raise
-    return out_dir
-
-
-def _swap_into_place(staging: Path, out_dir: Path) -> None:
-    """Rename ``staging`` to ``out_dir``; an existing ``out_dir`` is moved away, then deleted."""
-    if not out_dir.exists():
-        staging.rename(out_dir)
-        return
-    holder = Path(tempfile.mkdtemp(dir=staging.parent, prefix=_TEMP_PREFIX + "old-"))
-    old = holder / out_dir.name
-    out_dir.rename(old)
-    try:
-        staging.rename(out_dir)
-    except BaseException:
-        old.rename(out_dir)
-        holder.rmdir()
-        raise
-    shutil.rmtree(holder, ignore_errors=True)
 
 
 _TABLE = (

@@ -21,9 +21,7 @@ from __future__ import annotations
 
 import contextlib
 import io
-import os
 import subprocess
-import uuid
 from pathlib import Path
 
 import coal
@@ -33,8 +31,10 @@ import numpy as np
 import pinocchio as pin
 from meshcat.animation import Animation
 
-from locoman.errors import OutputError, ParameterError
+from locoman.errors import ParameterError
 from locoman.model.robot import MobileManipulator
+from locoman.outputs.meshcat_server import start_server, stop_server
+from locoman.outputs.run_dir import HTML_MARKER, check_output_file, signals_held, write_file
 from locoman.sim.simulation import SimulationResult
 
 from .scene import (
@@ -68,13 +68,17 @@ class RunViewer:
     ) -> None:
         self.robot = robot
         self.geometry = drawn_geometry(robot, meshes)
-        with contextlib.redirect_stdout(io.StringIO()):  # meshcat prints its URL
-            self.vis = meshcat.Visualizer(zmq_url=zmq_url)
-        self.server: subprocess.Popen | None = getattr(self.vis.window, "server_proc", None)
+        self.server: subprocess.Popen | None = None
+        self.vis: meshcat.Visualizer | None = None
         self.data = robot.model.createData()
         self._trail_end: dict[str, np.ndarray] = {}
         self._trail_count = 0
         try:
+            with signals_held():  # a signal now would orphan the server before it is known
+                if zmq_url is None:
+                    self.server, zmq_url = start_server()
+            with contextlib.redirect_stdout(io.StringIO()):  # meshcat prints its URL
+                self.vis = meshcat.Visualizer(zmq_url=zmq_url)
             self._load_robot()
             self._load_markers()
             for helper in ("/Grid", "/Axes"):  # they mark the shifted origin, not the world's
@@ -103,14 +107,8 @@ class RunViewer:
         server process is terminated here.
         """
         server, self.server = self.server, None
-        if server is not None and server.poll() is None:
-            server.terminate()
-            try:
-                server.wait(timeout=5.0)
-            except subprocess.TimeoutExpired:
-                server.kill()
-                server.wait()
-        if not self.vis.window.zmq_socket.closed:
+        stop_server(server)
+        if self.vis is not None and not self.vis.window.zmq_socket.closed:
             self.vis.window.zmq_socket.close(linger=0)
 
     def _node(self, *names: str) -> meshcat.Visualizer:
@@ -316,29 +314,19 @@ def write_html(
     path: str | Path,
     fps: float = 25.0,
     meshes: str = "visual",
+    force: bool = False,
 ) -> Path:
     """Return ``path`` after writing the animated run into it as one self-contained HTML file.
 
-    The file is written next to ``path`` under a temporary name and renamed
-    over it, so ``path`` never holds a partial page.
+    The page starts with :data:`~locoman.outputs.run_dir.HTML_MARKER`.  It is
+    written next to ``path`` under a temporary name and renamed over it, so
+    ``path`` never holds a partial page; an existing ``path`` is replaced only
+    with ``force`` and only if locoman wrote it (see
+    :func:`~locoman.outputs.run_dir.check_output_file`, checked before the
+    meshcat server starts).
 
     :raises OutputError: ``path`` cannot be written.
     """
-    path = Path(path)
+    check_output_file(path, force)
     html = animation_html(result, robot, fps, meshes).encode("utf-8")
-    temporary = path.with_name(f".{path.name}.{uuid.uuid4().hex[:8]}.tmp")
-    try:
-        fd = os.open(temporary, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666)
-        with os.fdopen(fd, "wb") as file:
-            file.write(html)
-            file.flush()
-            os.fsync(file.fileno())
-        os.replace(temporary, path)
-    except OSError as error:
-        with contextlib.suppress(OSError):
-            temporary.unlink()
-        raise OutputError(
-            f"cannot write the animation '{path}': {error.strerror or error}; check that its "
-            "folder exists and is writable"
-        ) from error
-    return path
+    return write_file(path, HTML_MARKER + html, force)
