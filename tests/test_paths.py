@@ -253,3 +253,10 @@ def test_csv_path_from_arrays_is_validated_too():
         CsvPath(t, np.zeros((4, 3)))
     with pytest.raises(TrajectoryError, match="positions \\(n, 3\\)"):
         CsvPath(t, np.zeros((4, 2)))
+
+
+def test_csv_with_a_byte_order_mark_reads_like_one_without(tmp_path):
+    file = tmp_path / "bom.csv"
+    file.write_bytes(b"\xef\xbb\xbft,x,y\n0,0,0\n1,1,0\n")
+    path = CsvPath.from_file(file)
+    np.testing.assert_allclose(path.position(0.5), [0.5, 0.0, 0.0], atol=1e-15)

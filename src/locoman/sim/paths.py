@@ -297,7 +297,7 @@ class CsvPath(OperatorPath):
                 f"give a CSV file with columns t,x,y[,z] or one of {', '.join(BUILT_IN_PATHS)}"
             )
         try:
-            text = file.read_text(encoding="utf-8")
+            text = file.read_text(encoding="utf-8-sig")  # a byte order mark is not data
         except (OSError, UnicodeDecodeError) as exc:
             raise TrajectoryError(f"{file}: cannot read the file: {exc}") from exc
         rows, lines = _parse_rows(text, str(file))
