@@ -15,7 +15,7 @@ import pytest
 from test_cli import assert_one_line_error, run
 from test_run_dir import HOLD
 
-from locoman.outputs.run_dir import MARKER
+from locoman.outputs.output_checks import MARKER
 
 SRC = Path(__file__).resolve().parents[1] / "src"
 ENV = {**os.environ, "PYTHONPATH": str(SRC), "MPLBACKEND": "Agg"}

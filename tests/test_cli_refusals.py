@@ -10,7 +10,7 @@ from pathlib import Path
 import pytest
 from test_cli import assert_one_line_error, run
 
-from locoman.outputs.run_dir import HTML_MARKER, MARKER
+from locoman.outputs.output_checks import HTML_MARKER, MARKER
 
 START = (0.6243, 0.0)
 """The planar 2-link arm's guided point at the start, (x, y) [m] (z is the arm's, 0.4 m)."""

@@ -16,9 +16,9 @@ from conftest import assert_close
 from test_report import STEPS, manipulability_ratio, synthetic_result
 
 from locoman.errors import OutputError, OutputExistsError, ParameterError
-from locoman.outputs import figures, report, run_dir
+from locoman.outputs import figures, output_checks, report, run_dir
 from locoman.outputs.locks import OutputLock, remove_stale_temporaries
-from locoman.outputs.run_dir import MARKER
+from locoman.outputs.output_checks import HTML_MARKER, MARKER
 
 
 def _expected_files(fmt: str = "png") -> set[str]:
@@ -56,7 +56,7 @@ def test_write_outputs_writes_metrics_series_figures_and_the_marker(tmp_path):
     result = synthetic_result()
     out = run_dir.write_outputs(result, tmp_path / "run", name="line", extra={"flags": []})
     assert {p.name for p in out.iterdir()} == _expected_files()
-    assert run_dir.is_result(out)
+    assert output_checks.is_result(out)
     values = json.loads((out / "metrics.json").read_text())
     assert values["scenario"] == "line" and values["flags"] == []
     assert values["max_tracking_error_m"] == report.metrics(result)["max_tracking_error_m"]
@@ -121,12 +121,12 @@ def test_a_symbolic_link_is_never_replaced(tmp_path, previous_result):
     link.symlink_to(previous_result)
     with pytest.raises(OutputError, match="symbolic link"):
         run_dir.write_outputs(synthetic_result(), link, force=True, figures=False)
-    assert link.is_symlink() and run_dir.is_result(previous_result)
+    assert link.is_symlink() and output_checks.is_result(previous_result)
 
 
 def test_checks_create_nothing_and_writing_creates_the_parents(tmp_path):
     out = tmp_path / "a" / "b" / "run"
-    run_dir.check_output_dir(out, force=False)
+    output_checks.check_output_dir(out, force=False)
     assert not (tmp_path / "a").exists()
     run_dir.write_outputs(synthetic_result(), out, figures=False)
     assert (out / "timeseries.csv").is_file()
@@ -136,13 +136,13 @@ def test_bad_places_are_output_errors_naming_them(tmp_path):
     blocker = tmp_path / "file.txt"
     blocker.write_text("not a directory")
     with pytest.raises(OutputError, match="file.txt' is a file, not a folder"):
-        run_dir.check_output_dir(blocker / "sub" / "run", force=False)
+        output_checks.check_output_dir(blocker / "sub" / "run", force=False)
     with pytest.raises(OutputError, match="exists and is not a directory"):
-        run_dir.check_output_dir(blocker, force=True)
+        output_checks.check_output_dir(blocker, force=True)
     with pytest.raises(OutputError, match="256 bytes long; the file system allows at most 255"):
-        run_dir.check_output_dir(tmp_path / ("x" * 256), force=False)
+        output_checks.check_output_dir(tmp_path / ("x" * 256), force=False)
     with pytest.raises(OutputError, match="inside or equal to the result directory"):
-        run_dir.check_distinct(tmp_path / "run", [tmp_path / "run" / "anim.html"])
+        output_checks.check_distinct(tmp_path / "run", [tmp_path / "run" / "anim.html"])
     with pytest.raises(ParameterError, match="png, svg, pdf"):
         run_dir.write_outputs(synthetic_result(), tmp_path / "run", figure_format="jpg")
     assert sorted(p.name for p in tmp_path.iterdir()) == ["file.txt"]
@@ -155,17 +155,17 @@ def test_read_only_parent_is_an_output_error(tmp_path):
     parent.chmod(0o500)
     try:
         with pytest.raises(OutputError, match="cannot write in .*locked"):
-            run_dir.check_output_dir(parent / "run", force=False)
+            output_checks.check_output_dir(parent / "run", force=False)
     finally:
         parent.chmod(0o700)
 
 
 def test_a_file_is_replaced_only_if_locoman_wrote_it(tmp_path):
     page = tmp_path / "run.html"
-    run_dir.write_file(page, run_dir.HTML_MARKER + b"<html>1</html>")
+    run_dir.write_file(page, HTML_MARKER + b"<html>1</html>")
     with pytest.raises(OutputExistsError, match="already exists"):
-        run_dir.write_file(page, run_dir.HTML_MARKER + b"<html>2</html>")
-    run_dir.write_file(page, run_dir.HTML_MARKER + b"<html>2</html>", force=True)
+        run_dir.write_file(page, HTML_MARKER + b"<html>2</html>")
+    run_dir.write_file(page, HTML_MARKER + b"<html>2</html>", force=True)
     assert page.read_bytes().endswith(b"2</html>")
     mine = tmp_path / "mine.html"
     mine.write_text("<html>my page</html>")
@@ -175,7 +175,7 @@ def test_a_file_is_replaced_only_if_locoman_wrote_it(tmp_path):
         (tmp_path, "is a directory"),
     ]:
         with pytest.raises(OutputError, match=words):
-            run_dir.write_file(target, run_dir.HTML_MARKER, force=True)
+            run_dir.write_file(target, HTML_MARKER, force=True)
     assert mine.read_text() == "<html>my page</html>"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["mine.html", "run.html"]
 
@@ -184,7 +184,7 @@ def test_scenarios_are_written_as_one_unit(tmp_path, monkeypatch):
     out = tmp_path / "rep"
     results = {"line": synthetic_result(), "slant": synthetic_result()}
     run_dir.write_scenarios(results, out)
-    assert run_dir.is_result(out) and all(run_dir.is_result(out / n) for n in results)
+    assert output_checks.is_result(out) and all(output_checks.is_result(out / n) for n in results)
     before = (out / "line" / "metrics.json").read_bytes()
     calls = []
 
@@ -240,4 +240,4 @@ def test_what_a_dead_run_left_is_removed_and_an_old_result_restored(tmp_path):
     removed = remove_stale_temporaries(tmp_path)
     assert len(removed) == 3
     assert sorted(p.name for p in tmp_path.iterdir()) == [live.name, "run"]
-    assert run_dir.is_result(tmp_path / "run")
+    assert output_checks.is_result(tmp_path / "run")

@@ -23,7 +23,7 @@ from conftest import assert_close, cached_robot
 from locoman.errors import OutputError, ParameterError
 from locoman.model.constraints import joint_axis
 from locoman.model.reference import reference_point
-from locoman.outputs.run_dir import HTML_MARKER
+from locoman.outputs.output_checks import HTML_MARKER
 from locoman.outputs.scene import MESHES, TRAIL_SEGMENTS_PER_SECOND, drawn_geometry, joint_node
 from locoman.outputs.visualize import RunViewer, write_html
 from locoman.sim.paths import line_path

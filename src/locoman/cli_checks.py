@@ -46,7 +46,9 @@ def _refuse_unused(args: argparse.Namespace, qp: bool) -> None:
         raise ParameterError("--html-meshes chooses the meshes of --html; add --html FILE")
 
 
-def _refuse_after_the_end(args: argparse.Namespace, duration: float, steps: int) -> None:
+def _refuse_after_the_end(
+    args: argparse.Namespace, duration: float, steps: int, period: float
+) -> None:
     starts = {
         "--stale-odometry": args.stale_odometry[0] if args.stale_odometry else None,
         "--hand-jump": args.hand_jump[0] if args.hand_jump else None,
@@ -61,7 +63,7 @@ def _refuse_after_the_end(args: argparse.Namespace, duration: float, steps: int)
         if samples >= steps:
             raise ParameterError(
                 f"{flag} {samples} samples is not shorter than the run ({steps} samples of "
-                "0.01 s), so it would do nothing useful; give fewer samples or a longer run"
+                f"{period:g} s), so it would do nothing useful; give fewer samples or a longer run"
             )
 
 
@@ -93,4 +95,4 @@ def check_run_options(
     steps = int(round(duration / period)) + 1
     _refuse_unused(args, qp)
     _refuse_too_big(args, duration, steps, period)
-    _refuse_after_the_end(args, duration, steps)
+    _refuse_after_the_end(args, duration, steps, period)

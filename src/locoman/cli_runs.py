@@ -98,7 +98,7 @@ def _check_run(args: argparse.Namespace, trajectory: str, qp: bool):
 def _locked_outputs(args: argparse.Namespace, out: Path, htmls: list[Path], inputs: list[str]):
     """Hold the locks of every output path, checked under the lock, for the block."""
     from locoman.outputs.locks import OutputLock
-    from locoman.outputs.run_dir import check_distinct, check_output_dir, check_output_file
+    from locoman.outputs.output_checks import check_distinct, check_output_dir, check_output_file
 
     with contextlib.ExitStack() as stack:
         for target in (out, *htmls):

@@ -34,7 +34,8 @@ from meshcat.animation import Animation
 from locoman.errors import ParameterError
 from locoman.model.robot import MobileManipulator
 from locoman.outputs.meshcat_server import start_server, stop_server
-from locoman.outputs.run_dir import HTML_MARKER, check_output_file, signals_held, write_file
+from locoman.outputs.output_checks import HTML_MARKER, check_output_file
+from locoman.outputs.run_dir import signals_held, write_file
 from locoman.sim.simulation import SimulationResult
 
 from .scene import (
@@ -318,11 +319,11 @@ def write_html(
 ) -> Path:
     """Return ``path`` after writing the animated run into it as one self-contained HTML file.
 
-    The page starts with :data:`~locoman.outputs.run_dir.HTML_MARKER`.  It is
+    The page starts with :data:`~locoman.outputs.output_checks.HTML_MARKER`.  It is
     written next to ``path`` under a temporary name and renamed over it, so
     ``path`` never holds a partial page; an existing ``path`` is replaced only
     with ``force`` and only if locoman wrote it (see
-    :func:`~locoman.outputs.run_dir.check_output_file`, checked before the
+    :func:`~locoman.outputs.output_checks.check_output_file`, checked before the
     meshcat server starts).
 
     :raises OutputError: ``path`` cannot be written.
