@@ -66,6 +66,13 @@ def test_outputs_that_must_never_be_replaced(capsys, tmp_path, foreign):
     assert link.is_symlink() and Path("/dev/null").is_char_device()
 
 
+def test_the_current_folder_is_never_replaced(capsys, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    code, _, err = run(capsys, "simulate", "--duration", "1", "--out", ".", "--force")
+    assert_one_line_error(code, err, "is or holds the current folder")
+    assert not any(tmp_path.iterdir())
+
+
 def test_a_result_carries_the_marker_and_force_replaces_it(capsys, tmp_path):
     out, html = tmp_path / "deep" / "run", tmp_path / "run.html"
     argv = ["simulate", "--duration", "1", "--out", str(out), "--html", str(html)]
@@ -108,7 +115,7 @@ def test_output_paths_that_cannot_be_written(capsys, tmp_path):
 )
 def test_paths_the_arm_cannot_follow_are_refused(capsys, tmp_path, rows, extra, words):
     csv = _csv(tmp_path, rows)
-    out = tmp_path / "never"
+    out = tmp_path / "new" / "never"  # no folder is made for a run refused on its input
     code, _, err = run(capsys, "simulate", "--trajectory", str(csv), "--out", str(out), *extra)
     assert_one_line_error(code, err, words)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["path.csv"]

@@ -105,6 +105,11 @@ def check_output_dir(out_dir: str | Path, force: bool, inputs: Iterable[str | Pa
                     f"output directory '{out_dir}' is not a locoman result (no {MARKER} file), "
                     "so it is never replaced; remove it yourself or choose another path"
                 )
+        if Path(os.path.realpath(Path.cwd())).is_relative_to(os.path.realpath(out_dir)):
+            raise OutputError(
+                f"output directory '{out_dir}' is or holds the current folder, which would be "
+                "replaced under it; choose another path"
+            )
         held = _holds_input(out_dir, inputs)
         if held is not None:
             raise OutputError(
