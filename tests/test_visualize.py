@@ -229,11 +229,17 @@ def test_write_html_replaces_the_file_atomically(tmp_path, robot, result, monkey
     assert size < 1.5e6
 
 
-def test_write_html_names_a_missing_folder_before_any_server_starts(tmp_path, robot, result):
+def test_write_html_refuses_a_bad_place_before_any_server_starts(tmp_path, robot, result):
     before = meshcat_servers()
-    with pytest.raises(OutputError, match="no-such-folder"):
-        write_html(result, robot, tmp_path / "no-such-folder" / "run.html", fps=5)
-    assert meshcat_servers() == before and not (tmp_path / "no-such-folder").exists()
+    blocker = tmp_path / "file.txt"
+    blocker.write_text("a file")
+    with pytest.raises(OutputError, match="file.txt' is a file, not a folder"):
+        write_html(result, robot, blocker / "sub" / "run.html", fps=5)
+    assert meshcat_servers() == before and sorted(p.name for p in tmp_path.iterdir()) == [
+        "file.txt"
+    ]
+    page = write_html(result, robot, tmp_path / "new" / "run.html", fps=5)
+    assert page.read_bytes().startswith(HTML_MARKER)
 
 
 ORPHAN = """

@@ -186,6 +186,7 @@ def write_scenarios(
 def write_file(path: str | Path, data: bytes, force: bool = False) -> Path:
     """Return ``path`` after writing ``data`` to it whole (a temporary file renamed over it).
 
+    Missing parent folders are made.
     An existing ``path`` is replaced only with ``force`` and only if it starts
     with :data:`~locoman.outputs.output_checks.HTML_MARKER` (see :func:`check_output_file`).
 
@@ -193,15 +194,14 @@ def write_file(path: str | Path, data: bytes, force: bool = False) -> Path:
     """
     path = Path(path)
     check_output_file(path, force)
+    folder = path.absolute().parent
     with OutputLock(path):
         try:
-            remove_stale_temporaries(path.absolute().parent)
-            fd, name = tempfile.mkstemp(dir=path.absolute().parent, prefix=temp_prefix("tmp"))
+            folder.mkdir(parents=True, exist_ok=True)
+            remove_stale_temporaries(folder)
+            fd, name = tempfile.mkstemp(dir=folder, prefix=temp_prefix("tmp"))
         except OSError as error:
-            raise OutputError(
-                f"cannot write '{path}': {_reason(error)}; check that its folder exists and "
-                "is writable"
-            ) from error
+            raise OutputError(f"cannot write '{path}': {_reason(error)}") from error
         try:
             with os.fdopen(fd, "wb") as file:
                 file.write(data)
