@@ -19,6 +19,7 @@ from locoman.errors import OutputError, OutputExistsError, ParameterError
 from locoman.outputs import figures, output_checks, report, run_dir
 from locoman.outputs.locks import OutputLock, remove_stale_temporaries
 from locoman.outputs.output_checks import HTML_MARKER, MARKER
+from locoman.terminal import Interrupted, signals_as_interrupts
 
 
 def _expected_files(fmt: str = "png") -> set[str]:
@@ -241,3 +242,23 @@ def test_what_a_dead_run_left_is_removed_and_an_old_result_restored(tmp_path):
     assert len(removed) == 3
     assert sorted(p.name for p in tmp_path.iterdir()) == [live.name, "run"]
     assert output_checks.is_result(tmp_path / "run")
+
+
+def test_a_signal_during_the_swap_comes_after_it(tmp_path, previous_result, monkeypatch):
+    """SIGTERM sent while the old result is being moved aside: the new one is put in place
+    whole, the old one deleted, and only then is the run interrupted."""
+    real_mkdtemp = run_dir.tempfile.mkdtemp
+
+    def mkdtemp_then_signal(*args, **kwargs):
+        folder = real_mkdtemp(*args, **kwargs)
+        if Path(folder).name.startswith(".locoman-old-"):
+            os.kill(os.getpid(), signal.SIGTERM)
+        return folder
+
+    monkeypatch.setattr(run_dir.tempfile, "mkdtemp", mkdtemp_then_signal)
+    new = synthetic_result()
+    new.wall_time_s = 99.0
+    with pytest.raises(Interrupted), signals_as_interrupts():
+        run_dir.write_outputs(new, previous_result, force=True, figures=False)
+    assert json.loads((previous_result / "metrics.json").read_text())["wall_time_s"] == 99.0
+    assert output_checks.is_result(previous_result) and not _leftovers(tmp_path)

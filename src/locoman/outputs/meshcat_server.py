@@ -25,11 +25,7 @@ _ZMQ_URL = re.compile(r"^zmq_url=(\S+)$")
 
 
 def _end_with(parent: int) -> None:
-    """In the child, before exec: ask for SIGTERM when the parent ends (or end now if it has).
-
-    The parent may hold signals back while it starts the server; the child must not inherit that.
-    """
-    signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT, signal.SIGTERM, signal.SIGHUP})
+    """In the child, before exec: ask for SIGTERM when the parent ends (or end now if it has)."""
     with contextlib.suppress(OSError, AttributeError):
         ctypes.CDLL(None, use_errno=True).prctl(_PR_SET_PDEATHSIG, int(signal.SIGTERM))
     if os.getppid() != parent:

@@ -20,7 +20,8 @@ import os
 import shutil
 import signal
 import tempfile
-from collections.abc import Callable, Iterable, Mapping
+import threading
+from collections.abc import Callable, Iterable, Iterator, Mapping
 from pathlib import Path
 
 import numpy as np
@@ -41,30 +42,52 @@ def _reason(error: OSError) -> str:
 
 
 @contextlib.contextmanager
-def signals_held():
-    """Hold SIGINT, SIGTERM and SIGHUP back for the block; one that came is delivered after it."""
-    old = signal.pthread_sigmask(signal.SIG_BLOCK, _SIGNALS)
+def signals_held() -> Iterator[None]:
+    """Hold SIGINT, SIGTERM and SIGHUP back for the block; the first that came acts after it.
+
+    The handlers are swapped, not the signal mask: a native thread (BLAS) that does
+    not block a signal would still let Python run its handler in the main thread.
+    Outside the main thread signals cannot be handled, and nothing is held.
+    """
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    pending: list[int] = []
+    old = {each: signal.signal(each, lambda n, _: pending.append(n)) for each in _SIGNALS}
     try:
         yield
     finally:
-        signal.pthread_sigmask(signal.SIG_SETMASK, old)
+        for each, handler in old.items():
+            signal.signal(each, handler)
+        if pending:
+            handler = old[pending[0]]
+            if callable(handler):
+                handler(pending[0], None)
+            elif handler == signal.SIG_DFL:
+                os.kill(os.getpid(), pending[0])
 
 
 def _swap_into_place(staging: Path, target: Path) -> None:
-    """Rename ``staging`` to ``target``; an existing ``target`` is moved away, then deleted."""
-    with signals_held():
-        if not (target.exists() or target.is_symlink()):
-            staging.rename(target)
-            return
-        holder = Path(tempfile.mkdtemp(dir=staging.parent, prefix=temp_prefix("old")))
-        target.rename(holder / target.name)
-        try:
-            staging.rename(target)
-        except BaseException:
-            (holder / target.name).rename(target)
-            holder.rmdir()
-            raise
-    shutil.rmtree(holder, ignore_errors=True)
+    """Rename ``staging`` to ``target``; an existing ``target`` is moved away, then deleted.
+
+    A signal that comes during the renames is delivered once both are done.
+    """
+    holder = None
+    try:
+        with signals_held():
+            if not (target.exists() or target.is_symlink()):
+                staging.rename(target)
+                return
+            holder = Path(tempfile.mkdtemp(dir=staging.parent, prefix=temp_prefix("old")))
+            target.rename(holder / target.name)
+            try:
+                staging.rename(target)
+            except BaseException:
+                (holder / target.name).rename(target)
+                raise
+    finally:
+        if holder is not None:
+            shutil.rmtree(holder, ignore_errors=True)
 
 
 def _umask() -> int:
