@@ -165,9 +165,18 @@ def test_terminated_during_the_html_export_ends_the_meshcat_server(tmp_path):
     assert not (tmp_path / "run.html").exists() and not temporaries(tmp_path)
 
 
+def _loaded(pid: int, library: str) -> bool:
+    try:
+        return library in Path(f"/proc/{pid}/maps").read_text()
+    except OSError:
+        return False
+
+
 def test_ctrl_c_during_start_up_is_one_line(tmp_path):
+    """numpy is first imported by the command itself, after the handlers are set: once its
+    library is mapped, the command is starting up (pinocchio, matplotlib still to come)."""
     process = start(tmp_path, *RUN)
-    time.sleep(1.0)  # the command is importing numpy and pinocchio
+    wait_for(lambda: _loaded(process.pid, "_multiarray_umath"), process, "numpy being imported")
     process.send_signal(signal.SIGINT)
     code, err = finish(process)
     assert code == 130, err

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import importlib
 import json
 import math
 import os
@@ -16,6 +17,7 @@ import sys
 
 from locoman import cli_runs
 from locoman.errors import LocomanError, OutputExistsError
+from locoman.signals import signals_held
 from locoman.terminal import (
     EXIT_BAD_INPUT,
     EXIT_BROKEN_PIPE,
@@ -212,11 +214,40 @@ def _quiet_stdout() -> None:
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
 
 
+_RUN_MODULES = (
+    "locoman.sim.simulation",
+    "locoman.sim.wholebody",
+    "locoman.model.workspace",
+    "locoman.outputs.run_dir",
+)
+_MODULES = {
+    "info": ("locoman.model.arms",),
+    "check-urdf": ("locoman.model.robot", "locoman.outputs.analysis"),
+    "reproduce": _RUN_MODULES,
+    "simulate": _RUN_MODULES,
+    "bench": ("locoman.bench",),
+}
+"""What each command imports: numpy, scipy, pinocchio, matplotlib and the modules on them."""
+
+
+def _start_up(args: argparse.Namespace) -> None:
+    """Import what the command needs with Ctrl-C held back until the imports are done.
+
+    A KeyboardInterrupt raised inside an extension module's initialisation (numpy's)
+    crashed the interpreter; held back, it is acted on right after.
+    """
+    extra = ("locoman.outputs.visualize",) if getattr(args, "html", None) else ()
+    with signals_held():
+        for name in (*_MODULES[args.command], *extra):
+            importlib.import_module(name)
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run the ``locoman`` command; return its exit status (see :mod:`locoman.terminal`)."""
     with signals_as_interrupts():
         try:
             args = build_parser().parse_args(argv)
+            _start_up(args)
             status = args.func(args)
             sys.stdout.flush()
             return status

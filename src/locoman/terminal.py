@@ -22,6 +22,8 @@ import signal
 import sys
 from collections.abc import Iterator
 
+from locoman.signals import STOP_SIGNALS
+
 EXIT_OK = 0
 EXIT_BAD_INPUT = 2
 EXIT_FLAGGED = 3
@@ -42,7 +44,7 @@ class Interrupted(KeyboardInterrupt):
 
 
 def _raise_interrupted(signum: int, frame) -> None:
-    for each in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
+    for each in STOP_SIGNALS:
         signal.signal(each, signal.SIG_IGN)  # let the clean-up finish
     raise Interrupted(signum)
 
@@ -50,8 +52,7 @@ def _raise_interrupted(signum: int, frame) -> None:
 @contextlib.contextmanager
 def signals_as_interrupts() -> Iterator[None]:
     """Within the block, SIGINT, SIGTERM and SIGHUP raise :class:`Interrupted` (once)."""
-    names = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
-    old = {each: signal.signal(each, _raise_interrupted) for each in names}
+    old = {each: signal.signal(each, _raise_interrupted) for each in STOP_SIGNALS}
     try:
         yield
     finally:

@@ -18,10 +18,8 @@ import contextlib
 import json
 import os
 import shutil
-import signal
 import tempfile
-import threading
-from collections.abc import Callable, Iterable, Iterator, Mapping
+from collections.abc import Callable, Iterable, Mapping
 from pathlib import Path
 
 import numpy as np
@@ -32,39 +30,12 @@ from locoman.outputs import figures as _figures
 from locoman.outputs.locks import OutputLock, remove_stale_temporaries, temp_prefix
 from locoman.outputs.output_checks import MARKER, check_output_dir, check_output_file
 from locoman.outputs.report import metrics, timeseries, timeseries_columns
+from locoman.signals import signals_held
 from locoman.sim.simulation import SimulationResult
-
-_SIGNALS = {signal.SIGINT, signal.SIGTERM, signal.SIGHUP}
 
 
 def _reason(error: OSError) -> str:
     return error.strerror or str(error)
-
-
-@contextlib.contextmanager
-def signals_held() -> Iterator[None]:
-    """Hold SIGINT, SIGTERM and SIGHUP back for the block; the first that came acts after it.
-
-    The handlers are swapped, not the signal mask: a native thread (BLAS) that does
-    not block a signal would still let Python run its handler in the main thread.
-    Outside the main thread signals cannot be handled, and nothing is held.
-    """
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
-    pending: list[int] = []
-    old = {each: signal.signal(each, lambda n, _: pending.append(n)) for each in _SIGNALS}
-    try:
-        yield
-    finally:
-        for each, handler in old.items():
-            signal.signal(each, handler)
-        if pending:
-            handler = old[pending[0]]
-            if callable(handler):
-                handler(pending[0], None)
-            elif handler == signal.SIG_DFL:
-                os.kill(os.getpid(), pending[0])
 
 
 def _swap_into_place(staging: Path, target: Path) -> None:
