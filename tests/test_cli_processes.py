@@ -127,7 +127,8 @@ def test_a_signal_while_writing_leaves_the_previous_result_or_nothing(
     assert code == 128 + sig, err
     lines = err.strip().splitlines()
     assert lines[-1].startswith(f"locoman: interrupted ({signal.Signals(sig).name})"), err
-    assert "Traceback" not in err and not temporaries(tmp_path)
+    assert "Traceback" not in err, err
+    assert not temporaries(tmp_path)
     if previous:
         assert sorted(p.name for p in (tmp_path / "run").iterdir()) == [MARKER, "metrics.json"]
         assert json.loads((tmp_path / "run" / "metrics.json").read_text()) == {"old": True}

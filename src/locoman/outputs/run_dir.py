@@ -78,24 +78,30 @@ def _staged_write(
     """Return ``out_dir`` after ``fill`` wrote the result into a staging directory renamed there."""
     check_output_dir(out_dir, force, inputs)
     with OutputLock(out_dir):
-        parent = out_dir.absolute().parent
+        staging = None
         try:
-            parent.mkdir(parents=True, exist_ok=True)
-            remove_stale_temporaries(parent)
-            staging = Path(tempfile.mkdtemp(dir=parent, prefix=temp_prefix("tmp")))
-        except OSError as error:
-            raise OutputError(f"cannot write in '{parent}': {_reason(error)}") from error
-        try:
+            with signals_held():  # a signal must not come between mkdtemp and this handler
+                staging = _staging_dir(out_dir.absolute().parent)
             staging.chmod(0o777 & ~_umask())  # mkdtemp makes it private; a result is not
             fill(staging)
             _swap_into_place(staging, out_dir)
-        except OSError as error:
-            shutil.rmtree(staging, ignore_errors=True)
-            raise OutputError(f"cannot write '{out_dir}': {_reason(error)}") from error
-        except BaseException:
-            shutil.rmtree(staging, ignore_errors=True)
+        except BaseException as error:
+            if staging is not None:
+                shutil.rmtree(staging, ignore_errors=True)
+            if isinstance(error, OSError):
+                raise OutputError(f"cannot write '{out_dir}': {_reason(error)}") from error
             raise
     return out_dir
+
+
+def _staging_dir(parent: Path) -> Path:
+    """Return a new staging directory in ``parent`` (made, with its parents, if missing)."""
+    try:
+        parent.mkdir(parents=True, exist_ok=True)
+        remove_stale_temporaries(parent)
+        return Path(tempfile.mkdtemp(dir=parent, prefix=temp_prefix("tmp")))
+    except OSError as error:
+        raise OutputError(f"cannot write in '{parent}': {_reason(error)}") from error
 
 
 def _fill_result(
@@ -190,13 +196,12 @@ def write_file(path: str | Path, data: bytes, force: bool = False) -> Path:
     check_output_file(path, force)
     folder = path.absolute().parent
     with OutputLock(path):
+        name = None
         try:
-            folder.mkdir(parents=True, exist_ok=True)
-            remove_stale_temporaries(folder)
-            fd, name = tempfile.mkstemp(dir=folder, prefix=temp_prefix("tmp"))
-        except OSError as error:
-            raise OutputError(f"cannot write '{path}': {_reason(error)}") from error
-        try:
+            with signals_held():  # a signal must not come between mkstemp and the clean-up
+                folder.mkdir(parents=True, exist_ok=True)
+                remove_stale_temporaries(folder)
+                fd, name = tempfile.mkstemp(dir=folder, prefix=temp_prefix("tmp"))
             with os.fdopen(fd, "wb") as file:
                 file.write(data)
                 file.flush()
@@ -207,6 +212,7 @@ def write_file(path: str | Path, data: bytes, force: bool = False) -> Path:
         except OSError as error:
             raise OutputError(f"cannot write '{path}': {_reason(error)}") from error
         finally:
-            with contextlib.suppress(OSError):
-                os.unlink(name)
+            if name is not None:
+                with contextlib.suppress(OSError):
+                    os.unlink(name)
     return path
