@@ -8,13 +8,14 @@ import re
 from pathlib import Path
 
 SRC = Path(__file__).resolve().parents[1] / "src" / "locoman"
-LAYERS = {"errors": 0, "model": 1, "paper": 2, "control": 3, "sim": 4, "outputs": 5}
+LAYERS = {"errors": 0, "signals": 0, "model": 1, "paper": 2, "control": 3, "sim": 4, "outputs": 5}
 TOP = 6  # bench, cli, the package's __init__
+VERSION = 0  # ``from locoman import __version__``: the package's own version string
 
 
 def _layer(module: str) -> int:
     parts = module.split(".")
-    return LAYERS.get(parts[1], TOP) if len(parts) > 1 else TOP
+    return LAYERS.get(parts[1], TOP) if len(parts) > 1 else VERSION
 
 
 def _modules():
@@ -26,7 +27,7 @@ def _modules():
 def test_no_module_imports_a_layer_above_its_own():
     offences = []
     for path, module in _modules():
-        own = _layer(module)
+        own = TOP if module == "locoman" else _layer(module)
         package = module if path.name == "__init__.py" else module.rsplit(".", 1)[0]
         for node in ast.walk(ast.parse(path.read_text())):
             if isinstance(node, ast.ImportFrom):
@@ -48,7 +49,7 @@ def test_library_errors_do_not_name_command_line_flags():
     flag = re.compile(r"(?<![\w-])--[a-z][a-z-]+")
     offences = []
     for path, module in _modules():
-        if module in ("locoman.cli", "locoman.bench"):
+        if module.startswith(("locoman.cli", "locoman.bench")):
             continue
         for node in ast.walk(ast.parse(path.read_text())):
             if isinstance(node, ast.Raise) and node.exc is not None:

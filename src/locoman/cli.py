@@ -2,19 +2,30 @@
 
 Every command's work is a library call; errors a user can cause are
 :class:`~locoman.errors.LocomanError`, printed as one line with exit status 2.
+Exit statuses and signals: :mod:`locoman.terminal`.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
+import importlib
 import json
+import math
+import os
 import sys
-from pathlib import Path
 
+from locoman import cli_runs
 from locoman.cli_push import add_push_parser
-from locoman.errors import LocomanError
-
-SCENARIOS = ("line", "slant", "curve")
+from locoman.errors import LocomanError, OutputExistsError
+from locoman.signals import signals_held
+from locoman.terminal import (
+    EXIT_BAD_INPUT,
+    EXIT_BROKEN_PIPE,
+    Interrupted,
+    say,
+    signals_as_interrupts,
+)
 
 
 class _Parser(argparse.ArgumentParser):
@@ -24,22 +35,23 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"locoman: error: {message} (see '{hint}')\n")
 
 
-class Progress:
-    """A one-line progress bar on stderr (silent when stderr is not a terminal, but at 100 %)."""
+def _number(kind: type, low: float, what: str):
+    """Return an argparse type: a finite ``kind`` >= ``low`` (> 0 when ``low`` is 0.0)."""
 
-    def __init__(self, label: str, width: int = 30) -> None:
-        self.label, self.width, self.shown = label, width, -1
+    def parse(text: str):
+        try:
+            value = kind(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r} is not {what}") from None
+        if not math.isfinite(value) or value < low or (low == 0.0 and value == 0.0):
+            raise argparse.ArgumentTypeError(f"{text!r} is not {what}")
+        return value
 
-    def __call__(self, fraction: float) -> None:
-        percent = int(100 * fraction)
-        if percent == self.shown or (not sys.stderr.isatty() and percent < 100):
-            return
-        self.shown = percent
-        filled = int(self.width * fraction)
-        bar = "#" * filled + "-" * (self.width - filled)
-        end = "\n" if percent >= 100 else ""
-        sys.stderr.write(f"\r{self.label:>8} [{bar}] {percent:3d}%{end}")
-        sys.stderr.flush()
+    return parse
+
+
+_POSITIVE = _number(float, 0.0, "a finite number > 0")
+_COUNT = _number(int, 1, "an integer >= 1")
 
 
 def _cmd_info(args: argparse.Namespace) -> int:
@@ -118,185 +130,6 @@ def _cmd_check_urdf(args: argparse.Namespace) -> int:
     return 0
 
 
-def _load_robot(args: argparse.Namespace, arm: str):
-    """Return the robot the command line names (own base with --robot, else ``arm``); print
-    what loading noticed."""
-    from locoman.errors import ParameterError
-    from locoman.model.arms import is_description_path
-    from locoman.model.packages import parse_package_dirs
-    from locoman.model.robot import load_robot
-
-    dirs = parse_package_dirs(getattr(args, "package_dir", None))
-    name = getattr(args, "robot", None)
-    if name is None:
-        robot = load_robot(arm, ee=getattr(args, "ee", None), package_dirs=dirs)
-    elif not is_description_path(name):
-        from locoman.model.robots import load_named_robot
-
-        robot = load_named_robot(name, args.ee, args.lock, dirs)
-    elif args.wheels is None:
-        raise ParameterError(f"--robot {name} needs its driving wheels: --wheels RIGHT LEFT")
-    else:
-        from locoman.model.robot_urdf import load_robot_urdf
-
-        robot = load_robot_urdf(name, tuple(args.wheels), args.ee, args.lock, dirs)
-    if name is not None and args.wheel_torque_limit is None and robot.wheel_effort_limit:
-        args.wheel_torque_limit = robot.wheel_effort_limit
-        print(f"note: wheel torques saturate at the description's effort limit "
-              f"{args.wheel_torque_limit:g} N m (--wheel-torque-limit to change)")  # fmt: skip
-    for note in robot.notes:
-        print(note)
-    return robot
-
-
-def scenario_from_args(args: argparse.Namespace, arm: str, trajectory: str):
-    """Return the :class:`~locoman.sim.scenario.Scenario` the command line asks for (validated)."""
-    from locoman.control.measurement import MeasurementFaults
-    from locoman.control.platform_law import Gains
-    from locoman.control.qp import QpSettings, TaskWeights
-    from locoman.control.settings import ControllerSettings, EstimatorSettings
-    from locoman.control.smoothing import SmoothingSettings
-    from locoman.sim.faults import PlatformFaults
-    from locoman.sim.mujoco_model import ContactSettings
-    from locoman.sim.operator_spring import OperatorSpring
-    from locoman.sim.scenario import FaultSettings, PlantSettings, Scenario
-
-    kind = getattr(args, "controller", "paper")
-    qp = QpSettings(
-        solver=getattr(args, "solver", "daqp"),
-        weights=TaskWeights() if getattr(args, "manipulability", True) else TaskWeights(
-            manipulability=0.0
-        ),
-        wheel_torque_limit=args.wheel_torque_limit if kind == "qp" else None,
-    )  # fmt: skip
-    return Scenario(
-        arm=arm,
-        ee=getattr(args, "ee", None),
-        trajectory=trajectory,
-        duration=getattr(args, "duration", None),
-        estimator=EstimatorSettings(
-            delay=args.delay,
-            smoothing=SmoothingSettings(window=args.window, degree=args.degree),
-            odometry=args.odometry,
-        ),
-        controller=ControllerSettings(kind=kind, gains=Gains(args.omega_n, args.zeta), qp=qp),
-        plant=PlantSettings(
-            kind=args.plant or ("full" if kind == "qp" or args.operator == "pull" else "reduced"),
-            mass_scale=args.mass_scale,
-            operator=args.operator,
-            spring=OperatorSpring(args.operator_stiffness, args.operator_damping),
-            arm_damping=args.arm_damping,
-            contact=ContactSettings(friction=args.friction, timestep=args.physics_step),
-            platform_held=args.platform_held,
-        ),
-        faults=FaultSettings(
-            link=MeasurementFaults(
-                noise_std=args.noise, drop_probability=args.drop, seed=args.seed
-            ),
-            platform=PlatformFaults(
-                wheel_torque_limit=args.wheel_torque_limit if kind == "paper" else None,
-                stale_odometry=tuple(args.stale_odometry) if args.stale_odometry else None,
-            ),
-            hand_jump=tuple(args.hand_jump) if args.hand_jump else None,
-        ),
-    )
-
-
-def _check_html(path: str | None, force: bool) -> Path | None:
-    from locoman.errors import OutputError
-
-    if path is None:
-        return None
-    html = Path(path)
-    if html.exists() and not force:
-        raise OutputError(f"'{html}' already exists; pass --force to replace it or choose another")
-    if html.exists() and html.is_dir():
-        raise OutputError(f"'{html}' is a directory; give a file name for --html")
-    return html
-
-
-def _run(
-    args: argparse.Namespace, arm, trajectory: str, out: Path, label: str, html: Path | None
-) -> dict:
-    """Validate everything, simulate, write the outputs; return the run's metrics."""
-    from locoman.outputs.figures import check_figure_settings
-    from locoman.outputs.report import check_output_dir, metrics, write_outputs
-    from locoman.sim.scenario import build, run
-
-    robot = _load_robot(args, arm)  # first: it may set the wheels' torque limit
-    scenario = scenario_from_args(args, arm, trajectory)
-    if scenario.controller.kind == "qp":
-        from locoman.control.qp.solvers import check_solver
-
-        check_solver(scenario.controller.qp.solver)
-    check_figure_settings(args.format, args.dpi)
-    check_output_dir(out, args.force)
-    parts = build(scenario, robot=robot)
-    result = run(parts, progress=Progress(label))
-    write_outputs(
-        result,
-        out,
-        force=args.force,
-        name=label if label in SCENARIOS else "",
-        figure_format=args.format,
-        dpi=args.dpi,
-    )
-    if html is not None:
-        from locoman.outputs.visualize import write_html
-
-        write_html(result, parts.robot, html, meshes=args.html_meshes)
-    return metrics(result)
-
-
-def _html_for(html: Path | None, name: str, several: bool) -> Path | None:
-    if html is None or not several:
-        return html
-    return html.with_name(f"{html.stem}_{name}{html.suffix or '.html'}")
-
-
-def _print_tables(args: argparse.Namespace, rows: dict[str, dict]) -> None:
-    """Print the tracking table, and the pull/slip/odometry table of a physical run."""
-    from locoman.outputs.physics_report import PHYSICS_TABLE
-    from locoman.outputs.report import summary_table
-
-    print(summary_table(rows))
-    if args.plant == "mujoco" or args.operator == "pull" or args.odometry == "encoders":
-        print(summary_table(rows, PHYSICS_TABLE))
-
-
-def _cmd_reproduce(args: argparse.Namespace) -> int:
-    from locoman.outputs.report import check_output_dir
-
-    names = SCENARIOS if args.scenario == "all" else (args.scenario,)
-    out = Path(args.out)
-    scenario_from_args(args, "planar2", names[0])
-    html = _check_html(args.html, args.force)
-    several = len(names) > 1
-    for name in names:
-        check_output_dir(out / name, args.force)
-        _check_html(str(_html_for(html, name, several)) if html else None, args.force)
-    rows = {
-        name: _run(args, "planar2", name, out / name, name, _html_for(html, name, several))
-        for name in names
-    }
-    _print_tables(args, rows)
-    print(f"results in {out}/<scenario>/ (metrics.json, timeseries.csv, figures)")
-    return 0
-
-
-def _cmd_simulate(args: argparse.Namespace) -> int:
-    name = Path(args.trajectory).stem if args.trajectory not in SCENARIOS else args.trajectory
-    html = _check_html(args.html, args.force)
-    if args.robot is not None and args.arm is not None:
-        from locoman.errors import ParameterError
-
-        raise ParameterError("give either --arm (mounted on the LABMATE) or --robot, not both")
-    row = _run(args, args.arm or "planar2", args.trajectory, Path(args.out), name, html)
-    _print_tables(args, {name: row})
-    print(f"results in {args.out}/")
-    return 0
-
-
 def _cmd_bench(args: argparse.Namespace) -> int:
     from locoman.bench import run_benchmarks
 
@@ -372,7 +205,7 @@ def _add_run_options(parser: argparse.ArgumentParser) -> None:
     )
     faults = parser.add_argument_group("faults (recorded in metrics.json)")
     faults.add_argument("--drop", type=float, default=0.0, help="probability of losing a sample")
-    faults.add_argument("--seed", type=int, default=0, help="seed of the noise and drops")
+    faults.add_argument("--seed", type=int, help="seed of the noise and drops (default 0)")
     faults.add_argument("--wheel-torque-limit", type=float, help="saturate wheel torques [N m]")
     faults.add_argument(
         "--stale-odometry",
@@ -393,13 +226,15 @@ def _add_run_options(parser: argparse.ArgumentParser) -> None:
         help="also write the run as one self-contained, offline-playable HTML animation",
     )  # fmt: skip
     parser.add_argument(
-        "--html-meshes", choices=("visual", "collision"), default="visual",
-        help="meshes drawn in the HTML animation (collision: much smaller pages for "
-        "example-robot-data arms)",
+        "--html-meshes", choices=("visual", "collision"),
+        help="meshes drawn in the HTML animation (default visual; collision: much smaller "
+        "pages for example-robot-data arms)",
     )  # fmt: skip
     parser.add_argument("--format", default="png", help="figure format: png, svg or pdf")
     parser.add_argument("--dpi", type=int, default=150, help="figure resolution [dots/inch]")
-    parser.add_argument("--force", action="store_true", help="replace existing results")
+    parser.add_argument(
+        "--force", action="store_true", help="replace a previous locoman result (never other files)"
+    )
 
 
 _ROBOT_HELP = "a robot with its own base: a name (tiago) or a URDF/xacro path (with --wheels)"
@@ -434,18 +269,18 @@ def build_parser() -> argparse.ArgumentParser:
     check.add_argument("path", help="URDF file whose root link is the platform")
     check.add_argument("--wheels", nargs=2, metavar=("RIGHT_JOINT", "LEFT_JOINT"), required=True)
     check.add_argument("--ee", help="end-effector frame (default: printed rule)")
-    check.add_argument("--wheel-radius", type=float, help="wheel radius [m] if no geometry")
+    check.add_argument("--wheel-radius", type=_POSITIVE, help="wheel radius [m] if no geometry")
     _add_robot_options(check, wheels=False)
     check.set_defaults(func=_cmd_check_urdf)
 
     rep = sub.add_parser("reproduce", help="run the paper's section 5 simulations")
     rep.add_argument("--out", default="out/reproduce", help="output directory")
-    rep.add_argument("--scenario", choices=(*SCENARIOS, "all"), default="all")
+    rep.add_argument("--scenario", choices=(*cli_runs.SCENARIOS, "all"), default="all")
     rep.add_argument("--robot", help=_ROBOT_HELP)
     rep.add_argument("--ee", help="end-effector frame of --robot (default: printed rule)")
     _add_robot_options(rep)
     _add_run_options(rep)
-    rep.set_defaults(func=_cmd_reproduce)
+    rep.set_defaults(func=cli_runs.reproduce)
 
     sim = sub.add_parser("simulate", help="one scenario with any arm")
     sim.add_argument("--arm", help="arm on the LABMATE: name or URDF path (default planar2)")
@@ -453,25 +288,25 @@ def build_parser() -> argparse.ArgumentParser:
     sim.add_argument("--ee", help="end-effector frame (required with an arm URDF path)")
     _add_robot_options(sim)
     sim.add_argument("--trajectory", default="line", help="line, slant, curve or PATH.csv")
-    sim.add_argument("--duration", type=float, help="simulated time [s] (default 20)")
+    sim.add_argument("--duration", type=_POSITIVE, help="simulated time [s] (default 20)")
     sim.add_argument("--out", default="out/simulate", help="output directory")
     sim.add_argument(
         "--controller", choices=("paper", "qp"), default="paper",
         help="paper: the decoupled law with the passive arm; qp: the whole-body QP",
     )  # fmt: skip
-    sim.add_argument("--solver", default="daqp", help="QP solver (qp controller)")
+    sim.add_argument("--solver", help="QP solver of the qp controller (default daqp)")
     sim.add_argument(
         "--no-manipulability", dest="manipulability", action="store_false",
         help="switch the QP's manipulability task off",
     )  # fmt: skip
     _add_run_options(sim)
-    sim.set_defaults(func=_cmd_simulate)
+    sim.set_defaults(func=cli_runs.simulate)
 
     add_push_parser(sub)
 
     bench = sub.add_parser("bench", help="time the control step and a whole scenario")
     bench.add_argument("--json", action="store_true", help="print one JSON object")
-    bench.add_argument("--repeats", type=int, default=2000, help="timed control steps")
+    bench.add_argument("--repeats", type=_COUNT, default=2000, help="timed control steps")
     bench.set_defaults(func=_cmd_bench)
     return parser
 
@@ -489,25 +324,71 @@ _OPTIONS = (
 """How the library's parameter names read as this command's options."""
 
 
-def error_line(exc: LocomanError) -> str:
-    """Return the one line the CLI prints for ``exc``, in the words of its options."""
+def _message(exc: LocomanError) -> str:
+    """Return what the CLI says of ``exc``, in the words of its options."""
     message = " ".join(str(exc).split())
     for library, option in _OPTIONS:
         message = message.replace(library, option)
-    return f"locoman: error: {message}"
+    if isinstance(exc, OutputExistsError):
+        return f"{message}; pass --force to replace it, or choose another path"
+    return message
+
+
+def _quiet_stdout() -> None:
+    """Point stdout at /dev/null, so that the interpreter's last flush cannot fail again."""
+    with contextlib.suppress(OSError, ValueError):
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+
+
+_RUN_MODULES = (
+    "locoman.sim.scenario",
+    "locoman.model.workspace",
+    "locoman.outputs.run_dir",
+)
+_MODULES = {
+    "info": ("locoman.model.arms",),
+    "check-urdf": ("locoman.model.robot", "locoman.outputs.analysis"),
+    "reproduce": _RUN_MODULES,
+    "simulate": _RUN_MODULES,
+    "bench": ("locoman.bench",),
+}
+"""What each command imports: numpy, scipy, pinocchio, matplotlib and the modules on them."""
+
+
+def _start_up(args: argparse.Namespace) -> None:
+    """Import what the command needs with Ctrl-C held back until the imports are done.
+
+    A KeyboardInterrupt raised inside an extension module's initialisation (numpy's)
+    crashed the interpreter; held back, it is acted on right after.
+    """
+    extra = ("locoman.outputs.visualize",) if getattr(args, "html", None) else ()
+    with signals_held():
+        for name in (*_MODULES.get(args.command, _RUN_MODULES), *extra):
+            importlib.import_module(name)
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Run the ``locoman`` command; return its exit status."""
-    args = build_parser().parse_args(argv)
-    try:
-        return args.func(args)
-    except LocomanError as exc:
-        print(error_line(exc), file=sys.stderr)
-        return 2
-    except KeyboardInterrupt:
-        print("locoman: interrupted", file=sys.stderr)
-        return 130
+    """Run the ``locoman`` command; return its exit status (see :mod:`locoman.terminal`)."""
+    with signals_as_interrupts():
+        try:
+            args = build_parser().parse_args(argv)
+            _start_up(args)
+            status = args.func(args)
+            sys.stdout.flush()
+            return status
+        except LocomanError as exc:
+            say(f"error: {_message(exc)}")
+            return EXIT_BAD_INPUT
+        except BrokenPipeError:
+            _quiet_stdout()
+            say("error: standard output was closed before everything was printed")
+            return EXIT_BROKEN_PIPE
+        except Interrupted as exc:
+            say(f"interrupted ({exc}); nothing half-written is left")
+            return exc.exit_status
+        except KeyboardInterrupt:
+            say("interrupted; nothing half-written is left")
+            return 130
 
 
 def console_main() -> None:

@@ -29,10 +29,10 @@ def settings_from_args(args: argparse.Namespace):
 
 
 def _cmd_push(args: argparse.Namespace) -> int:
-    from locoman.cli import Progress
+    from locoman.outputs.output_checks import check_output_dir
     from locoman.outputs.push_report import push_metrics, write_push_outputs
-    from locoman.outputs.report import check_output_dir
     from locoman.sim.push import build_push, run_push
+    from locoman.terminal import Progress
 
     settings = settings_from_args(args)
     out = Path(args.out)

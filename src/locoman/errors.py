@@ -63,3 +63,7 @@ class OutputError(LocomanError):
 
 class SimulationError(LocomanError):
     """A run went unstable (non-finite state) or left the range where it makes physical sense."""
+
+
+class OutputExistsError(OutputError):
+    """An output path already holds something that replacing was not allowed to remove."""

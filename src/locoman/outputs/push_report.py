@@ -20,7 +20,7 @@ from locoman.sim.record import SimulationResult
 
 from . import push_figures
 from .push_animation import push_animation_html
-from .report import write_outputs
+from .run_dir import write_outputs
 
 SETTLE_TIME = 1.0
 """The force metrics skip the first second [s]: the plate's ramp, the force building up."""
@@ -82,5 +82,5 @@ def write_push_outputs(
     name = f"push_{result.info['surface']}"
     return write_outputs(
         result, out_dir, force=force, name=name, settle_time=SETTLE_TIME,
-        extra_metrics=push_metrics(result, contact_force), extra_files=files,
+        extra=push_metrics(result, contact_force), extra_files=files,
     )  # fmt: skip
