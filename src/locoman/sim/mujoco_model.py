@@ -105,6 +105,10 @@ class MujocoModel:
     """Body of the point the operator holds (the robot's guided frame)."""
     grip_site: int
     """Site at the guided point, where the operator's force acts."""
+    motors: np.ndarray
+    """(2 + n_arm,) actuator ids of the wheel and arm motors, in ``joint_dofs`` order."""
+    operator_actuators: np.ndarray
+    """(3,) actuator ids of the operator's x, y, z spring-dampers."""
 
 
 def _mesh_free(tree: ET.Element) -> ET.Element:
@@ -147,7 +151,8 @@ def robot_urdf(robot: MobileManipulator) -> str:
     return ET.tostring(_mesh_free(tree), encoding="unicode")
 
 
-def _configure(spec: mujoco.MjSpec, settings: ContactSettings, held: bool) -> None:
+def configure_world(spec: mujoco.MjSpec, settings: ContactSettings, held: bool) -> None:
+    """Set the physics options of ``spec`` and give it the floor."""
     spec.compiler.fusestatic = False  # keep the guided frame's link as a body
     spec.compiler.discardvisual = False  # geoms that collide with nothing still carry mass
     option = spec.option
@@ -160,6 +165,10 @@ def _configure(spec: mujoco.MjSpec, settings: ContactSettings, held: bool) -> No
         friction=[settings.friction, 0.0, 0.0], condim=3, contype=0,
         conaffinity=0 if held else _FLOOR_BIT,
     )  # fmt: skip
+
+
+def _configure(spec: mujoco.MjSpec, settings: ContactSettings, held: bool) -> None:
+    configure_world(spec, settings, held)
     for geom in spec.geoms:
         if geom.name != "floor":
             geom.contype, geom.conaffinity = 0, 0
@@ -249,16 +258,14 @@ def _find(model: mujoco.MjModel, kind: mujoco.mjtObj, name: str, source: str) ->
     return index
 
 
-def build_mujoco_model(
-    robot: MobileManipulator, settings: ContactSettings, held: bool = False
-) -> MujocoModel:
-    """Return the MuJoCo model of ``robot`` on a floor, with the contacts of ``settings``.
+def robot_spec(robot: MobileManipulator, settings: ContactSettings, held: bool = False):
+    """Return the editable ``MjSpec`` of ``robot`` on a floor, not yet compiled.
 
-    With ``held`` the platform is fixed where it is put (no free joint, no contacts): a
-    fixed-base arm, for the comparison in which the platform does not help.
+    Several robots share one world by attaching their specs (``MjSpec.attach`` with a
+    name prefix, in a frame at each base pose) and then :func:`locate` finds each one.
 
-    :raises ModelError: a wheel has no collision cylinder, the arm has no URDF file, or
-        MuJoCo's model does not have the controller's mass.
+    :raises ModelError: a wheel has no collision cylinder, the platform no caster, or the
+        arm has no URDF file.
     """
     try:
         spec = mujoco.MjSpec.from_string(robot_urdf(robot))
@@ -274,27 +281,59 @@ def build_mujoco_model(
             f"the platform of {robot.source} has no caster (a collision sphere resting on the "
             "ground beside the wheels): it would tip over on two wheels"
         )
-    joints = wheels + tuple(robot.arm_joints)
-    _actuate(spec, joints)
+    _actuate(spec, wheels + tuple(robot.arm_joints))
     _operator_actuators(spec, robot.guided_frame)
-    model = spec.compile()
+    return spec
+
+
+def locate(
+    model: mujoco.MjModel, robot: MobileManipulator, held: bool = False, prefix: str = ""
+) -> MujocoModel:
+    """Return where ``robot``'s joints, geoms and bodies (names starting ``prefix``) are in
+    the compiled ``model``.
+
+    :raises ModelError: a name the robot needs is missing.
+    """
+    wheels = (robot.right_wheel, robot.left_wheel)
+    joints = wheels + tuple(robot.arm_joints)
+
+    def find(kind: mujoco.mjtObj, name: str) -> int:
+        return _find(model, kind, prefix + name, robot.source)
+
+    ids = [find(mujoco.mjtObj.mjOBJ_JOINT, j) for j in joints]
+    return MujocoModel(
+        model=model,
+        wheel_qpos=model.jnt_qposadr[ids[:2]].copy(),
+        arm_qpos=model.jnt_qposadr[ids[2:]].copy(),
+        joint_dofs=model.jnt_dofadr[ids].copy(),
+        wheel_geoms=np.array([find(mujoco.mjtObj.mjOBJ_GEOM, f"{w}_contact") for w in wheels]),
+        base_body=find(mujoco.mjtObj.mjOBJ_BODY, "base_link"),
+        held=held,
+        guided_body=find(mujoco.mjtObj.mjOBJ_BODY, robot.guided_frame),
+        grip_site=find(mujoco.mjtObj.mjOBJ_SITE, "operator_grip"),
+        motors=np.array([find(mujoco.mjtObj.mjOBJ_ACTUATOR, f"{j}_motor") for j in joints]),
+        operator_actuators=np.array(
+            [find(mujoco.mjtObj.mjOBJ_ACTUATOR, f"operator_{a}") for a in "xyz"]
+        ),
+    )
+
+
+def build_mujoco_model(
+    robot: MobileManipulator, settings: ContactSettings, held: bool = False
+) -> MujocoModel:
+    """Return the MuJoCo model of ``robot`` on a floor, with the contacts of ``settings``.
+
+    With ``held`` the platform is fixed where it is put (no free joint, no contacts): a
+    fixed-base arm, for the comparison in which the platform does not help.
+
+    :raises ModelError: a wheel has no collision cylinder, the arm has no URDF file, or
+        MuJoCo's model does not have the controller's mass.
+    """
+    model = robot_spec(robot, settings, held).compile()
     mass = float(sum(robot.model.inertias[j].mass for j in range(robot.model.njoints)))
     if abs(float(model.body_mass.sum()) - mass) > 1e-9 * mass:
         raise ModelError(
             f"MuJoCo's model of {robot.source} weighs {model.body_mass.sum():.6g} kg, the "
             f"controller's {mass:.6g} kg: the URDF and the loaded robot differ"
         )
-    ids = [_find(model, mujoco.mjtObj.mjOBJ_JOINT, j, robot.source) for j in joints]
-    return MujocoModel(
-        model=model,
-        wheel_qpos=model.jnt_qposadr[ids[:2]].copy(),
-        arm_qpos=model.jnt_qposadr[ids[2:]].copy(),
-        joint_dofs=model.jnt_dofadr[ids].copy(),
-        wheel_geoms=np.array(
-            [_find(model, mujoco.mjtObj.mjOBJ_GEOM, f"{w}_contact", robot.source) for w in wheels]
-        ),
-        base_body=_find(model, mujoco.mjtObj.mjOBJ_BODY, "base_link", robot.source),
-        held=held,
-        guided_body=_find(model, mujoco.mjtObj.mjOBJ_BODY, robot.guided_frame, robot.source),
-        grip_site=_find(model, mujoco.mjtObj.mjOBJ_SITE, "operator_grip", robot.source),
-    )
+    return locate(model, robot, held)
