@@ -1,0 +1,1 @@
+"""The paper's applications beyond one operator guiding one robot (section 1)."""
