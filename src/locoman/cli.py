@@ -367,6 +367,10 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument("--json", action="store_true", help="print one JSON object")
     bench.add_argument("--repeats", type=int, default=2000, help="timed control steps")
     bench.set_defaults(func=_cmd_bench)
+
+    from locoman.cli_carry import add_carry_parser
+
+    add_carry_parser(sub)
     return parser
 
 

@@ -145,8 +145,8 @@ def layout(
     length: float,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Return both robots' initial coordinates: the master at the origin heading +X, the
-    slave its mirror image about the path's mean direction, the hands ``length`` apart
-    across it, each arm at its preferred configuration.
+    slave its mirror image about the path's mean direction with its end effector ``length``
+    from the master's across it, each arm at its preferred configuration.
 
     :raises ParameterError: the object is too short to keep the platforms apart.
     """
@@ -154,8 +154,8 @@ def layout(
     mean = math.atan2(travel[1], travel[0])
     across = np.array([math.sin(mean), -math.cos(mean)])  # to the right of the travel
     heading = 2.0 * mean
-    hand = path.position(0.0)[:2] + length * across
-    base = hand - _planar_rotation(heading) @ references[1].position_platform
+    ends = [start_of_path(r, ref, "ee")[:2] for r, ref in zip(robots, references, strict=True)]
+    base = ends[0] + length * across - _planar_rotation(heading) @ ends[1]
     gap = float(np.linalg.norm(base)) - _footprint(robots[0]) - _footprint(robots[1])
     if gap < CLEARANCE:
         raise ParameterError(

@@ -37,6 +37,7 @@ def carry_metrics(record: CarryRecord, weight: float, grip_limit: float) -> dict
     # where the path carries the object's master end: the hand plus their offset at rest
     path_error = record.object_grasp - record.operator_hand
     path_error -= path_error[0]
+    heading = np.unwrap(np.arctan2(record.object_axis[:, 1], record.object_axis[:, 0]))
     over = np.flatnonzero(grasp.max(axis=1) > grip_limit)
     bound = BOUND_FRACTION * weight
     metrics = {
@@ -47,6 +48,7 @@ def carry_metrics(record: CarryRecord, weight: float, grip_limit: float) -> dict
         "slave_min_manipulability_ratio": float(record.manipulability_ratio[:, 1].min()),
         "master_min_manipulability_ratio": float(record.manipulability_ratio[:, 0].min()),
         "slave_max_tracking_error_m": float(slave_error.max()),
+        "object_heading_change_max_deg": float(np.degrees(np.abs(heading - heading[0]).max())),
         "grasp_force_max_n": float(grasp.max()),
         "grip_limit_n": grip_limit,
         "dropped": bool(over.size),
