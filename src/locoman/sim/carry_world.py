@@ -187,14 +187,18 @@ class CarryWorld:
 
     def grasp_wrenches(self) -> np.ndarray:
         """Return the (2, 6) wrench [N, N m] each hand (master, slave) applies on the object,
-        world frame, force first: the welds' constraint forces."""
+        world frame, force first: the welds' constraint forces.
+
+        MuJoCo puts the equality rows first (``ne`` of them), six per active weld; a weld's
+        force acts on its first body (the hand), so the hand's on the object is minus it.
+        """
         d = self.data
-        rows = np.flatnonzero(d.efc_type[: d.nefc] == mujoco.mjtConstraint.mjCNSTR_EQUALITY)
+        ids, forces = d.efc_id[: d.ne], d.efc_force[: d.ne]
         wrenches = np.zeros((2, 6))
         for k in range(2):
-            mine = rows[d.efc_id[rows] == k]
-            if mine.size == 6:
-                wrenches[k] = -d.efc_force[mine]
+            rows = forces[ids == k]
+            if rows.size == 6:
+                wrenches[k] = -rows
         return wrenches
 
     def object_pose(self) -> tuple[np.ndarray, np.ndarray]:

@@ -1,0 +1,221 @@
+"""Two robots carry one object: physics of the welds, the slave's law against its baselines."""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import replace
+
+import numpy as np
+import pinocchio as pin
+import pytest
+from conftest import assert_close, cached_robot
+from test_cli import assert_one_line_error, run
+from test_visualize import clips, track
+
+from locoman.control.gravity_compensation import GravityCompensation
+from locoman.control.load_share import GRAVITY, LoadShareCompensation
+from locoman.control.parking_brake import ParkingBrake
+from locoman.errors import ParameterError
+from locoman.outputs.carry_animation import carry_html
+from locoman.sim.applications import carry_run
+from locoman.sim.applications.carry import CARRY_PATHS, CarryScenario, build_carry
+from locoman.sim.applications.carry_metrics import carry_metrics, internal_force
+from locoman.sim.applications.carry_run import run_carry
+from locoman.sim.carry_world import CarriedObject
+
+BASE = CarryScenario()
+WEIGHT = BASE.obj.weight
+
+
+def _run(scenario: CarryScenario):
+    parts = build_carry(scenario)
+    record = run_carry(parts)
+    return parts, record, carry_metrics(record, scenario.obj.weight, scenario.grip.limit)
+
+
+@pytest.fixture(scope="module")
+def paper_runs():
+    return {path: _run(replace(BASE, path=path)) for path in CARRY_PATHS}
+
+
+@pytest.mark.parametrize("path", CARRY_PATHS)
+def test_paper_law_carries_within_bounds(paper_runs, path):
+    """(c) on every path at 0.1 m/s: internal force <= 20 % of the weight, no drop, both arms
+    near their preferred configuration (w / w_max >= 0.9), the slave's P_r under its hand."""
+    _, record, m = paper_runs[path]
+    assert record.unstable_at is None
+    assert m["duration_s"] == pytest.approx(BASE.duration)
+    assert not m["dropped"]
+    assert m["internal_force_max_n"] <= 0.2 * WEIGHT, m
+    assert m["grasp_force_max_n"] <= BASE.grip.limit
+    assert m["slave_min_manipulability_ratio"] >= 0.9, m
+    assert m["master_min_manipulability_ratio"] >= 0.9, m
+    assert m["slave_max_tracking_error_m"] <= 0.05, m
+    assert m["object_pose_error_max_m"] <= 0.05, m
+
+
+@pytest.mark.parametrize("path", CARRY_PATHS)
+def test_parked_slave_drops_the_object(path):
+    """(a): the slave held still cannot follow; its arm runs out of reach and a grasp exceeds
+    the grip limit before the path ends (the same 2 m paths, run at 0.2 m/s to save time: the
+    drop is a matter of reach, not of speed)."""
+    _, _, m = _run(replace(BASE, path=path, slave="held", speed=0.2, duration=10.0))
+    assert m["dropped"], m
+    assert m["drop_time_s"] < 10.0
+    assert not m["within_bound"]
+
+
+def test_fixed_velocity_slave_fails_where_the_path_bends():
+    """(b): a slave that copies the path's mean velocity leaves the bound on a 4 m curve (its
+    S's lateral swing grows with its length; 0.2 m/s for 20 s) where the paper's law stays
+    within it."""
+    curve = replace(BASE, path="curve", speed=0.2)
+    _, _, fixed = _run(replace(curve, slave="fixed_velocity"))
+    _, _, paper = _run(curve)
+    assert fixed["internal_force_max_n"] > 0.2 * WEIGHT, fixed
+    assert fixed["slave_min_manipulability_ratio"] < 0.5, fixed
+    assert paper["within_bound"], paper
+    assert paper["slave_max_tracking_error_m"] < 0.1 * fixed["slave_max_tracking_error_m"]
+
+
+def test_grasps_hold_the_weight_at_rest():
+    """Newton for the object at rest: the two weld forces sum to its weight, upwards, and the
+    hands share it evenly (a symmetric object, mirrored robots)."""
+    parts = build_carry(replace(BASE, duration=1.0, speed=1e-6))
+    record = run_carry(parts)
+    total = record.wrenches[-1, :, :3].sum(axis=0)
+    assert_close(total, [0.0, 0.0, WEIGHT], 0.01 * WEIGHT, "sum of grasp forces")
+    assert_close(record.wrenches[-1, :, 2], [WEIGHT / 2] * 2, 0.03 * WEIGHT, "shares")
+    assert abs(internal_force(record)[-1]) < 0.01 * WEIGHT
+
+
+def test_internal_force_is_half_the_difference_along_the_axis():
+    """Two hands pushing towards each other by 5 N squeeze the object by +5 N; a common force
+    along the axis (accelerating it) adds nothing."""
+    record = run_carry(build_carry(replace(BASE, duration=0.02)))
+    record.object_axis[:] = (1.0, 0.0, 0.0)
+    record.wrenches[:] = 0.0
+    record.wrenches[:, 0, 0], record.wrenches[:, 1, 0] = 5.0 + 3.0, -5.0 + 3.0
+    assert_close(internal_force(record), np.full(len(record.time), 5.0), 1e-12, "f_int")
+
+
+def test_layout_puts_the_grasps_one_object_length_apart(paper_runs):
+    parts, record, _ = paper_runs["line"]
+    grasps = record.grasps[0]
+    assert_close(np.linalg.norm(grasps[1, :2] - grasps[0, :2]), BASE.obj.length, 1e-9, "L")
+    # the line goes to +Y: the mirror image faces the master along X
+    assert_close(parts.initial[1][2], math.pi, 1e-12, "slave heading")
+
+
+def test_load_share_is_the_virtual_work_of_the_held_force():
+    """tau_share . dq = f . dp for a small joint motion dq (finite differences of the grasp)."""
+    robot = cached_robot("puma")
+    mass = 4.0
+    share = LoadShareCompensation(robot, mass)
+    plain = GravityCompensation(robot)
+    arm = np.array([0.3, 0.5, -2.0, 0.4, 0.6, -0.2])
+    extra = share.torques(arm, np.zeros(6)) - plain.torques(arm, np.zeros(6))
+    theta = robot.neutral_coordinates()
+    h = 1e-6
+    for i, column in enumerate(robot.arm_v):
+        ends = []
+        for sign in (1.0, -1.0):
+            theta[robot.arm_v] = arm
+            theta[column] += sign * h
+            q = robot.coordinates.to_configuration(theta)
+            ends.append(robot.frame_placement(q, robot.ee_frame_id).translation[2])
+        work = mass * GRAVITY * (ends[0] - ends[1]) / (2 * h)
+        assert_close(extra[i], work, 1e-6, f"joint {i}")
+
+
+def _pinocchio_data(obj, depth: int = 3) -> set[int]:
+    """Return the ids of every pin.Data reachable from ``obj``'s attributes."""
+    found: set[int] = set()
+    if isinstance(obj, pin.Data):
+        return {id(obj)}
+    if depth == 0 or not hasattr(obj, "__dict__"):
+        return found
+    for value in vars(obj).values():
+        found |= _pinocchio_data(value, depth - 1)
+    return found
+
+
+def test_two_robots_share_no_pinocchio_model_or_data():
+    parts = build_carry(replace(BASE, duration=0.02))
+    master, slave = parts.controllers
+    assert parts.robots[0].model is not parts.robots[1].model
+    found = [_pinocchio_data(master), _pinocchio_data(slave)]
+    assert len(found[0]) >= 3 and len(found[1]) >= 3  # estimator, law, arm compensation
+    assert not found[0] & found[1]
+
+
+def test_animation_moves_both_robots_as_recorded():
+    """The page's last frame puts each platform where the record ends and the object at its
+    recorded centre."""
+    parts = build_carry(replace(BASE, path="slant", duration=1.0))
+    record = run_carry(parts)
+    animated = clips(carry_html(record, parts.robots, 2.0 * BASE.obj.half_sizes(), fps=10.0))
+    for role, theta in zip(("master", "slave"), record.thetas, strict=True):
+        _, positions = track(animated[f"{role}/platform"], "position")
+        assert_close(positions[-1][:2], theta[-1, :2], 1e-6, role)
+    _, centres = track(animated["object"], "position")
+    assert_close(centres[-1], record.object_centre[-1], 1e-6, "object")
+
+
+def test_parking_brake_holds_the_wheels():
+    brake = ParkingBrake(GravityCompensation(cached_robot("puma")), stiffness=100.0, damping=10.0)
+    parts = build_carry(replace(BASE, duration=0.02, slave="held"))
+    reading = parts.world.robots[1].read_sensors(parts.world.data)
+    brake.reset(np.zeros(3), reading)
+    moved = replace(reading, wheel_angles=reading.wheel_angles + (0.1, -0.2))
+    assert_close(brake.step(0.0, moved, None).torques[:2], [-10.0, 20.0], 1e-12, "brake")
+
+
+@pytest.mark.parametrize(
+    ("argv", "needles"),
+    [
+        (("--arms", "puma"), ("two arms",)),
+        (("--arms", "puma,nope"), ("nope",)),
+        (("--mass", "0"), ("mass", "> 0 kg")),
+        (("--mass", "-3"), ("mass",)),
+        (("--length", "5"), ("5.0 m", "shorter")),
+        (("--path", "curve", "--length", "0.5"), ("clearance",)),
+        (("--arms", "puma,panda"), ("URDF",)),
+    ],
+)
+def test_bad_input_is_one_line_before_any_work(capsys, tmp_path, monkeypatch, argv, needles):
+    def no_simulation(parts):
+        raise AssertionError("the run started")
+
+    monkeypatch.setattr(carry_run, "run_carry", no_simulation)
+    out = tmp_path / "out"
+    code, _, err = run(capsys, "carry", "--out", str(out), *argv)
+    assert_one_line_error(code, err, *needles)
+    assert not out.exists()
+
+
+def test_library_errors_do_not_name_flags():
+    with pytest.raises(ParameterError) as error:
+        CarriedObject(mass=-1.0)
+    assert "--" not in str(error.value)
+    with pytest.raises(ParameterError, match="two robots"):
+        CarryScenario(arms=("puma",))
+
+
+def test_cli_writes_metrics_figures_and_animation(capsys, tmp_path):
+    out = tmp_path / "carry"
+    code, stdout, _ = run(capsys, "carry", "--path", "slant", "--duration", "1", "--out", str(out))
+    assert code == 0, stdout
+    metrics = json.loads((out / "metrics.json").read_text())
+    for key in ("internal_force_max_n", "internal_force_rms_n", "object_pose_error_max_m",
+                "slave_min_manipulability_ratio", "master_min_manipulability_ratio",
+                "slave_max_tracking_error_m", "grasp_force_max_n", "dropped"):  # fmt: skip
+        assert key in metrics
+    assert metrics["path"] == "slant" and metrics["arms"] == ["puma", "puma"]
+    for stem in ("carry_paths", "carry_internal_force", "carry_manipulability"):
+        assert (out / f"{stem}.png").stat().st_size > 10_000
+    animated = clips((out / "carry.html").read_text())
+    assert {"master/platform", "slave/platform", "object", "slave/link5"} <= set(animated)
+    code, _, err = run(capsys, "carry", "--duration", "1", "--out", str(out))
+    assert_one_line_error(code, err, "--force")
