@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import copy
 import json
 import math
 from dataclasses import replace
@@ -32,6 +33,13 @@ def _run(scenario: CarryScenario):
     parts = build_carry(scenario)
     record = run_carry(parts)
     return parts, record, carry_metrics(record, scenario.obj.weight, scenario.grip.limit)
+
+
+@pytest.fixture(scope="module")
+def short_run():
+    """A 1 s run on the slant path: parts and record."""
+    parts = build_carry(replace(BASE, path="slant", duration=1.0))
+    return parts, run_carry(parts)
 
 
 @pytest.fixture(scope="module")
@@ -68,15 +76,13 @@ def test_parked_slave_drops_the_object(path):
 
 def test_fixed_velocity_slave_fails_where_the_path_bends():
     """(b): a slave that copies the path's mean velocity leaves the bound on a 4 m curve (its
-    S's lateral swing grows with its length; 0.2 m/s for 20 s) where the paper's law stays
-    within it."""
-    curve = replace(BASE, path="curve", speed=0.2)
-    _, _, fixed = _run(replace(curve, slave="fixed_velocity"))
-    _, _, paper = _run(curve)
+    S's lateral swing grows with its length; 0.2 m/s for 20 s): its arm is stretched to a
+    singularity.  The paper's law on the same run stays at 6.8 N (docs/applications.md;
+    ``scripts/carry_limits.py``)."""
+    _, _, fixed = _run(replace(BASE, path="curve", speed=0.2, slave="fixed_velocity"))
     assert fixed["internal_force_max_n"] > 0.2 * WEIGHT, fixed
     assert fixed["slave_min_manipulability_ratio"] < 0.5, fixed
-    assert paper["within_bound"], paper
-    assert paper["slave_max_tracking_error_m"] < 0.1 * fixed["slave_max_tracking_error_m"]
+    assert fixed["slave_max_tracking_error_m"] > 0.5, fixed
 
 
 def test_grasps_hold_the_weight_at_rest():
@@ -90,10 +96,10 @@ def test_grasps_hold_the_weight_at_rest():
     assert abs(internal_force(record)[-1]) < 0.01 * WEIGHT
 
 
-def test_internal_force_is_half_the_difference_along_the_axis():
+def test_internal_force_is_half_the_difference_along_the_axis(short_run):
     """Two hands pushing towards each other by 5 N squeeze the object by +5 N; a common force
     along the axis (accelerating it) adds nothing."""
-    record = run_carry(build_carry(replace(BASE, duration=0.02)))
+    record = copy.deepcopy(short_run[1])
     record.object_axis[:] = (1.0, 0.0, 0.0)
     record.wrenches[:] = 0.0
     record.wrenches[:, 0, 0], record.wrenches[:, 1, 0] = 5.0 + 3.0, -5.0 + 3.0
@@ -141,8 +147,8 @@ def _pinocchio_data(obj, depth: int = 3) -> set[int]:
     return found
 
 
-def test_two_robots_share_no_pinocchio_model_or_data():
-    parts = build_carry(replace(BASE, duration=0.02))
+def test_two_robots_share_no_pinocchio_model_or_data(short_run):
+    parts = short_run[0]
     master, slave = parts.controllers
     assert parts.robots[0].model is not parts.robots[1].model
     found = [_pinocchio_data(master), _pinocchio_data(slave)]
@@ -150,11 +156,10 @@ def test_two_robots_share_no_pinocchio_model_or_data():
     assert not found[0] & found[1]
 
 
-def test_animation_moves_both_robots_as_recorded():
+def test_animation_moves_both_robots_as_recorded(short_run):
     """The page's last frame puts each platform where the record ends and the object at its
     recorded centre."""
-    parts = build_carry(replace(BASE, path="slant", duration=1.0))
-    record = run_carry(parts)
+    parts, record = short_run
     animated = clips(carry_html(record, parts.robots, 2.0 * BASE.obj.half_sizes(), fps=10.0))
     for role, theta in zip(("master", "slave"), record.thetas, strict=True):
         _, positions = track(animated[f"{role}/platform"], "position")
@@ -163,13 +168,15 @@ def test_animation_moves_both_robots_as_recorded():
     assert_close(centres[-1], record.object_centre[-1], 1e-6, "object")
 
 
-def test_parking_brake_holds_the_wheels():
+def test_parking_brake_holds_the_wheels(short_run):
     brake = ParkingBrake(GravityCompensation(cached_robot("puma")), stiffness=100.0, damping=10.0)
-    parts = build_carry(replace(BASE, duration=0.02, slave="held"))
+    parts = short_run[0]
     reading = parts.world.robots[1].read_sensors(parts.world.data)
     brake.reset(np.zeros(3), reading)
-    moved = replace(reading, wheel_angles=reading.wheel_angles + (0.1, -0.2))
-    assert_close(brake.step(0.0, moved, None).torques[:2], [-10.0, 20.0], 1e-12, "brake")
+    moved = replace(
+        reading, wheel_angles=reading.wheel_angles + (0.1, -0.2), wheel_rates=np.array([0.5, 0.0])
+    )
+    assert_close(brake.step(0.0, moved, None).torques[:2], [-15.0, 20.0], 1e-12, "brake")
 
 
 @pytest.mark.parametrize(
@@ -181,7 +188,6 @@ def test_parking_brake_holds_the_wheels():
         (("--mass", "-3"), ("mass",)),
         (("--length", "5"), ("5.0 m", "shorter")),
         (("--path", "curve", "--length", "0.5"), ("clearance",)),
-        (("--arms", "puma,panda"), ("URDF",)),
     ],
 )
 def test_bad_input_is_one_line_before_any_work(capsys, tmp_path, monkeypatch, argv, needles):

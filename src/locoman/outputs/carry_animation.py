@@ -73,8 +73,9 @@ def _chain(robot: MobileManipulator, data: pin.Data, theta: np.ndarray) -> np.nd
 
 
 def _load(vis, robots, record: CarryRecord, object_size: np.ndarray) -> None:
-    for (role, colour), robot in zip(_COLOURS.items(), robots, strict=False):
-        size = robot.platform.body_size if robot.platform is not None else (0.6, 0.6, 0.2)
+    for role, robot in zip(("master", "slave"), robots, strict=True):
+        colour = _COLOURS[role]
+        size = robot.platform.body_size
         material = mg.MeshLambertMaterial(color=colour)
         vis[f"{role}/platform"].set_object(mg.Box(size), material)
         for k in range(robot.n_arm):
@@ -87,7 +88,7 @@ def _load(vis, robots, record: CarryRecord, object_size: np.ndarray) -> None:
 def _platform_placement(robot: MobileManipulator, pose: np.ndarray) -> np.ndarray:
     """Return the 4x4 placement of the platform's body box at ``pose`` (x_c, y_c, phi)."""
     platform = robot.platform
-    centre = 0.1 if platform is None else platform.body_bottom_height + 0.5 * platform.body_size[2]
+    centre = platform.body_bottom_height + 0.5 * platform.body_size[2]
     placement = translation([pose[0], pose[1], centre])
     placement[:3, :3] = pin.utils.rpyToMatrix(0.0, 0.0, float(pose[2]))
     return placement

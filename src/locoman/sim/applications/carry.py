@@ -134,7 +134,7 @@ def _planar_rotation(angle: float) -> np.ndarray:
 
 def _footprint(robot: MobileManipulator) -> float:
     """Return the radius [m] of the circle around the platform's origin its body fits in."""
-    size = robot.platform.body_size if robot.platform is not None else (1.0, 1.0, 0.0)
+    size = robot.platform.body_size  # a named arm is always mounted on a generated platform
     return 0.5 * math.hypot(size[0], size[1])
 
 
