@@ -106,6 +106,17 @@ def test_internal_force_is_half_the_difference_along_the_axis(short_run):
     assert_close(internal_force(record), np.full(len(record.time), 5.0), 1e-12, "f_int")
 
 
+def test_world_weighs_both_robots_and_the_object(short_run):
+    """The prefixed specs bring every body: MuJoCo's world mass is both Pinocchio models'
+    masses plus the object's."""
+    parts = short_run[0]
+    robots = sum(sum(i.mass for i in r.model.inertias) for r in parts.robots)
+    assert_close(parts.world.model.body_mass.sum(), robots + BASE.obj.mass, 1e-9, "mass")
+    for view, robot in zip(parts.world.robots, parts.robots, strict=True):
+        assert len(set(view.mj.motors)) == 2 + robot.n_arm
+    assert not set(parts.world.robots[0].mj.motors) & set(parts.world.robots[1].mj.motors)
+
+
 def test_layout_puts_the_grasps_one_object_length_apart(paper_runs):
     parts, record, _ = paper_runs["line"]
     grasps = record.grasps[0]
