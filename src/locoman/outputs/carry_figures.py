@@ -83,7 +83,7 @@ def carry_figures(record: CarryRecord, weight: float, title: str) -> dict[str, F
             fig = Figure(layout="constrained")
             ax = fig.add_subplot()
             draw(ax, record)
-            ax.set_title(f"{text} ({title})")
+            ax.set_title(f"{text}\n{title}")
             figures[stem] = fig
     return figures
 
