@@ -184,8 +184,8 @@ def test_parking_brake_holds_the_wheels(short_run):
     parts = short_run[0]
     reading = parts.world.robots[1].read_sensors(parts.world.data)
     brake.reset(np.zeros(3), reading)
-    moved = replace(
-        reading, wheel_angles=reading.wheel_angles + (0.1, -0.2), wheel_rates=np.array([0.5, 0.0])
+    moved = reading._replace(
+        wheel_angles=reading.wheel_angles + (0.1, -0.2), wheel_rates=np.array([0.5, 0.0])
     )
     assert_close(brake.step(0.0, moved, None).torques[:2], [-15.0, 20.0], 1e-12, "brake")
 

@@ -46,7 +46,7 @@ def cmd_carry(args: argparse.Namespace) -> int:
     """Run one carrying scenario and write its outputs; return the exit status."""
     from locoman.control.settings import EstimatorSettings
     from locoman.outputs.carry_report import write_carry_outputs
-    from locoman.outputs.report import check_output_dir
+    from locoman.outputs.output_checks import check_output_dir
     from locoman.sim.applications.carry import CarryScenario, build_carry
     from locoman.sim.applications.carry_run import run_carry
     from locoman.sim.carry_world import CarriedObject

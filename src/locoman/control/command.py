@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from collections.abc import Mapping
+from types import MappingProxyType
 from typing import NamedTuple, Protocol, runtime_checkable
 
 import numpy as np
@@ -18,7 +20,7 @@ class Command(NamedTuple):
     """
 
     torques: np.ndarray
-    diagnostics: dict
+    diagnostics: Mapping = MappingProxyType({})
 
 
 @runtime_checkable

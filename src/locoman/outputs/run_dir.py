@@ -94,6 +94,27 @@ def _staged_write(
     return out_dir
 
 
+def write_directory(
+    out_dir: str | Path,
+    fill: Callable[[Path], None],
+    *,
+    force: bool = False,
+    inputs: Iterable[str | Path] = (),
+    contents: str = "result",
+) -> Path:
+    """Return ``out_dir`` after ``fill(folder)`` wrote a result into it, all or nothing.
+
+    The folder is a staging directory renamed into place when ``fill`` returns, with the
+    marker that lets a later ``force`` replace it (an application's own files).
+    """
+
+    def fill_and_mark(folder: Path) -> None:
+        fill(folder)
+        _write_marker(folder, contents)
+
+    return _staged_write(Path(out_dir), force, inputs, fill_and_mark)
+
+
 def _staging_dir(parent: Path) -> Path:
     """Return a new staging directory in ``parent`` (made, with its parents, if missing)."""
     try:
