@@ -37,8 +37,8 @@ def test_a_qp_infeasible_mid_run_stops_safely_and_recovers(monkeypatch):
     class Flaky(solvers.DaqpBackend):
         calls = 0
 
-        def solve(self, problem):
-            solution = super().solve(problem)
+        def solve_in_place(self, qp):
+            solution = super().solve_in_place(qp)
             solution.found = solution.found and Flaky.calls not in window
             Flaky.calls += 1
             return solution

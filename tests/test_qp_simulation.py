@@ -113,8 +113,8 @@ def test_failed_solves_are_counted_and_the_robot_is_stopped(monkeypatch):
     class Failing(solvers.DaqpBackend):
         calls = 0  # the first solve is the start-up feasibility check: let it pass
 
-        def solve(self, problem):
-            solution = super().solve(problem)
+        def solve_in_place(self, qp):
+            solution = super().solve_in_place(qp)
             Failing.calls += 1
             solution.found = Failing.calls == 1
             return solution

@@ -13,6 +13,7 @@ from locoman.control.qp.tasks.task import Task
 from locoman.errors import ParameterError
 
 from .fallback import SafeStop
+from .in_place import InPlaceQp, solve_in_place
 from .problem import build_qp
 from .solvers import QpBackend
 from .state import WholeBodyState
@@ -28,7 +29,8 @@ class QpStep:
     """The QP's nu_dot, or None when the fallback was used."""
     found: bool
     """False: the QP failed and ``torques`` are the fallback's."""
-    problem: Problem
+    problem: Problem | InPlaceQp
+    """The solved QP: the controller's in-place QP (overwritten by the next step) or a Problem."""
     solution: Solution
 
 
@@ -60,6 +62,10 @@ class WholeBodyController:
         self.regularization = float(regularization)
         self.failures = 0
         self.steps = 0
+        self.qp = InPlaceQp(
+            state, list(self.tasks.values()), list(self.limits.values()), regularization
+        )
+        """The QP of :meth:`step`, rewritten in place; :meth:`build` gives it as a Problem."""
 
     def task(self, name: str) -> Task:
         """Return the task called ``name``."""
@@ -85,8 +91,10 @@ class WholeBodyController:
 
     def step(self, q: np.ndarray, v: np.ndarray) -> QpStep:
         """Return the torques for (q, v): the QP's, or the fallback's if the solve failed."""
-        problem = self.build(q, v)
-        solution = self.solver.solve(problem)
+        self.state.update(q, v)
+        self.qp.update(self.state)
+        solution = solve_in_place(self.solver, self.qp)
+        problem = solution.problem
         self.steps += 1
         if solution.found and np.all(np.isfinite(solution.x)):
             x = solution.x

@@ -12,7 +12,7 @@ in ``x`` on failure).
 from __future__ import annotations
 
 import warnings
-from typing import Protocol
+from typing import TYPE_CHECKING, Protocol
 
 import daqp
 import numpy as np
@@ -22,6 +22,9 @@ from qpsolvers import Problem, Solution
 from qpsolvers.warnings import SparseConversionWarning
 
 from locoman.errors import SolverError
+
+if TYPE_CHECKING:
+    from .in_place import InPlaceQp
 
 TOLERANCES: dict[str, dict] = {
     "osqp": {
@@ -114,13 +117,20 @@ class QpsolversBackend:
 
 
 class DaqpBackend:
-    """DAQP called directly, warm-started with the previous solution's active set."""
+    """DAQP called directly, warm-started with the previous solution's active set.
+
+    DAQP's multipliers are positive at an active upper bound and negative at an
+    active lower bound; its sense bits are ACTIVE = 1, LOWER = 2, IMMUTABLE = 4.
+    The warm start marks each constraint active at the side its multiplier says
+    (1 or 3): with the side lost, every active lower bound is first tried at its
+    upper bound and the warm start takes more iterations than a cold one.
+    """
 
     name = "daqp"
-    _EQUALITY, _ACTIVE = 5, 1
 
-    def __init__(self) -> None:
-        self._active: np.ndarray | None = None
+    def __init__(self, warm_start: bool = True) -> None:
+        self.warm_start = warm_start
+        self._warm: np.ndarray | None = None
         self._shape: tuple[int, int, int] | None = None
 
     def _setup(self, n: int, neq: int, nin: int) -> None:
@@ -129,8 +139,8 @@ class DaqpBackend:
         self._no_lower = np.full(nin, -np.inf)
         self._empty = np.zeros((0, n))
         self._sense = np.zeros(n + neq + nin, dtype=np.int32)
-        self._sense[n : n + neq] = self._EQUALITY
-        self._active = None
+        self._sense[n : n + neq] = 5  # ACTIVE | IMMUTABLE
+        self._warm = None
 
     def solve(self, problem: Problem) -> Solution:
         """Return DAQP's solution; box bounds are passed as DAQP's simple bounds."""
@@ -153,21 +163,35 @@ class DaqpBackend:
             upper, lower = np.concatenate([ub, problem.h]), np.concatenate([lb, self._no_lower])
         else:
             matrix, upper, lower = self._empty, ub, lb
-        sense = self._sense.copy()
-        if self._active is not None:
-            sense[self._active] = self._ACTIVE
-        x, fval, exitflag, info = daqp.solve(problem.P, problem.q, matrix, upper, lower, sense)
+        return self._solve(problem, problem.P, problem.q, matrix, upper, lower, self._sense, neq)
+
+    def solve_in_place(self, qp: InPlaceQp) -> Solution:
+        """Return DAQP's solution of the preallocated QP (no copy, no conversion)."""
+        shape = (qp.nx, qp.n_equalities, len(qp.C))
+        if self._shape != shape:
+            self._shape, self._warm = shape, None
+        return self._solve(qp, qp.H, qp.f, qp.C, qp.upper, qp.lower, qp.sense, qp.n_equalities)
+
+    def _solve(self, problem, H, f, C, upper, lower, sense, neq: int) -> Solution:
+        """Return the solution of DAQP's call; keep its active set, with sides, for the next."""
+        if self._warm is not None:
+            sense = sense | self._warm
+        x, fval, exitflag, info = daqp.solve(H, f, C, upper, lower, sense)
         solution = Solution(problem)
         solution.found = bool(exitflag >= 1)
         solution.extras = {"exitflag": int(exitflag), "iterations": info["iterations"]}
         if solution.found:
             solution.x = x
             solution.obj = fval
-            active = info["lam"] != 0.0
-            active[n : n + neq] = False
-            self._active = active
+            if self.warm_start:
+                # sign(lambda) & 3 in two's complement: -1 -> 3 (ACTIVE | LOWER), 1 -> 1, 0 -> 0
+                warm = np.sign(info["lam"]).astype(np.int32)
+                warm &= 3
+                if neq:
+                    warm[len(f) : len(f) + neq] = 0  # equalities keep their own sense
+                self._warm = warm
         else:
-            self._active = None
+            self._warm = None
         return solution
 
 
