@@ -52,6 +52,33 @@ def test_position_bounds_keep_both_look_aheads_inside():
     assert np.all(bounds.lower <= bounds.upper)
 
 
+@pytest.mark.parametrize("seed", range(4))
+def test_position_bounds_are_the_tightest_look_ahead_joint_by_joint(seed):
+    """Each bound is min (max) over t in {T, H} of 2 (d - qdot t) / t^2, with the distance d to
+    the limit's margin clamped at 0: here written joint by joint, with positions inside, on
+    and beyond the margins."""
+    robot = cached_robot("puma")
+    state = WholeBodyState(robot, reference_point(robot).position_platform)
+    lower, upper = robot.arm_limits()
+    margin, t, h = 0.01, 0.01, 0.2
+    limit = PositionLimit(state, lower, upper, period=t, horizon=h, margin=margin)
+    rng = np.random.default_rng(seed)
+    theta = np.zeros(robot.model.nv)
+    theta[robot.arm_v] = rng.uniform(lower - 0.05, upper + 0.05)
+    theta[robot.arm_v[0]] = upper[0] - margin  # on the margin
+    nu = rng.normal(0.0, 1.0, state.nx)
+    state.update(robot.coordinates.to_configuration(theta), state.S @ nu)
+    bounds = limit.compute_bounds(state)
+    q, rate = state.arm_positions(), state.v[state.arm_v]
+    for j in range(robot.n_arm):
+        up = max(upper[j] - margin - q[j], 0.0)
+        down = max(q[j] - lower[j] - margin, 0.0)
+        expected_upper = min(2.0 * (up - rate[j] * s) / s**2 for s in (t, h))
+        expected_lower = max(-2.0 * (down + rate[j] * s) / s**2 for s in (t, h))
+        assert bounds.upper[j] == pytest.approx(expected_upper, rel=1e-12, abs=1e-9)
+        assert bounds.lower[j] == pytest.approx(expected_lower, rel=1e-12, abs=1e-9)
+
+
 def test_torque_limits_drop_unbounded_actuators():
     state = state_at_rest_moving_arm()
     effort = actuator_effort(state.robot, QpSettings())

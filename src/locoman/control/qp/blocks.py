@@ -29,7 +29,7 @@ class Objective:
         return float(0.5 * x @ self.H @ x + self.c @ x)
 
 
-@dataclass(frozen=True, slots=True)
+@dataclass(slots=True)
 class Bounds:
     """``lower <= variable[columns] <= upper`` for one limit.
 
@@ -37,7 +37,8 @@ class Bounds:
     ``"torque"`` (of the actuators); ``columns`` picks entries in the order of
     ``nu`` (right wheel, left wheel, arm joints), as a slice when they are
     contiguous.  Limits validate their data when built; a block is made at every
-    control step, so it checks nothing itself.
+    control step, so it checks nothing itself (and is not frozen: a frozen
+    dataclass's constructor costs four times as much).
     """
 
     variable: Variable

@@ -79,6 +79,7 @@ class WholeBodyState:
         self._arm_q = [(s.start, s.stop - s.start) for s in robot.arm_q]
         scalar = all(n == 1 for _, n in self._arm_q)
         self._arm_q_index = np.array([i for i, _ in self._arm_q]) if scalar else None
+        self._placements = self.data.oMf  # one binding call less per frame_position
         self.q = pin.neutral(model)
         self.v = np.zeros(self.nv)
         self.update(self.q, self.v)
@@ -130,7 +131,7 @@ class WholeBodyState:
 
     def frame_position(self, frame_id: int) -> np.ndarray:
         """Return the frame's origin in the world [m]."""
-        return self.data.oMf[frame_id].translation
+        return self._placements[frame_id].translation
 
     def frame_jacobian(self, frame_id: int) -> np.ndarray:
         """Return the frame's 6 x nv Jacobian (linear; angular), LOCAL_WORLD_ALIGNED."""

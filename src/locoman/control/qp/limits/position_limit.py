@@ -68,20 +68,49 @@ class PositionLimit(Limit):
         self.joints = bounded
         self.indices = state.arm_v[bounded]
         self._columns = state.columns_of(self.indices)
-        self._lo = (lower[bounded] + margin).tolist()
-        self._hi = (upper[bounded] - margin).tolist()
+        self._lo = lower[bounded] + margin
+        self._hi = upper[bounded] - margin
+        self._positions = _contiguous(bounded)
+        self._rates = _contiguous(self.indices)
+        self._map, self._offset = self._candidates(period, horizon)
+
+    def _candidates(self, t: float, h: float) -> tuple[np.ndarray, np.ndarray]:
+        """Return (K, c): the four bounds per joint, K (min(q, hi), max(q, lo), qdot) + c.
+
+        With d_up = hi - min(q, hi) = max(hi - q, 0), the upper bounds at look-ahead s are
+        2 (d_up - qdot s) / s^2, linear in (min(q, hi), qdot); the lower ones likewise.
+        """
+        n = len(self.joints)
+        eye = np.eye(n)
+        zero = np.zeros((n, n))
+        rows, offsets = [], []
+        for s in (t, h):
+            c = 2.0 / s**2
+            rows.append(np.hstack([-c * eye, zero, -c * s * eye]))
+            offsets.append(c * self._hi)
+        for s in (t, h):
+            c = 2.0 / s**2
+            rows.append(np.hstack([zero, -c * eye, -c * s * eye]))
+            offsets.append(c * self._lo)
+        return np.vstack(rows), np.concatenate(offsets)
 
     def compute_bounds(self, state: WholeBodyState) -> Bounds:
         """Return the tightest of the one-period and horizon bounds on the accelerations."""
-        # Python floats: a handful of joints, where numpy's per-call overhead would dominate.
-        positions = state.arm_positions()[self.joints].tolist()
-        rates = state.v[self.indices].tolist()
-        t, h = self.period, self.horizon
-        ct, ch = 2.0 / t**2, 2.0 / h**2
-        lower, upper = [], []
-        for q, rate, lo, hi in zip(positions, rates, self._lo, self._hi, strict=True):
-            up = max(hi - q, 0.0)
-            down = max(q - lo, 0.0)
-            upper.append(min(ct * (up - rate * t), ch * (up - rate * h)))
-            lower.append(max(-ct * (down + rate * t), -ch * (down + rate * h)))
-        return Bounds("acceleration", self._columns, np.array(lower), np.array(upper))
+        q = state.arm_positions()[self._positions]
+        z = np.concatenate((np.minimum(q, self._hi), np.maximum(q, self._lo), state.v[self._rates]))
+        candidates = self._map.dot(z)
+        candidates += self._offset
+        t_up, h_up, t_down, h_down = candidates.reshape(4, -1)
+        return Bounds(
+            "acceleration",
+            self._columns,
+            np.maximum(t_down, h_down),
+            np.minimum(t_up, h_up),
+        )
+
+
+def _contiguous(indices: np.ndarray) -> slice | np.ndarray:
+    """Return ``indices`` as a slice when they are contiguous (a view instead of a gather)."""
+    if len(indices) and np.all(np.diff(indices) == 1):
+        return slice(int(indices[0]), int(indices[-1]) + 1)
+    return indices

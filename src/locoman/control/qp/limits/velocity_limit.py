@@ -45,13 +45,17 @@ class VelocityLimit(Limit):
         self.period = check_positive(name, "period", period)
         self.scale = check_positive(name, "scale", scale)
         self._columns = state.columns_of(self.indices)
+        contiguous = len(self.indices) and np.all(np.diff(self.indices) == 1)
+        self._rates = (
+            slice(int(self.indices[0]), int(self.indices[-1]) + 1) if contiguous else self.indices
+        )
         self._inverse_period = 1.0 / self.period
         self._reach_high = self.scale * limits / self.period
         self._reach_low = -self._reach_high
 
     def compute_bounds(self, state: WholeBodyState) -> Bounds:
         """Return ((-qdot_max - qdot)/T, (qdot_max - qdot)/T) on the joints' accelerations."""
-        scaled = state.v[self.indices] * self._inverse_period
+        scaled = state.v[self._rates] * self._inverse_period
         return Bounds(
             "acceleration", self._columns, self._reach_low - scaled, self._reach_high - scaled
         )

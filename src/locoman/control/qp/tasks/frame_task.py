@@ -54,7 +54,8 @@ class FrameTask(PointTask):
                 )
         self.position, self.velocity, self.acceleration = (x[self._rows] for x in values)
         g = self.gains
-        self._feedforward = self.acceleration + g.kd * self.velocity + g.kp * self.position
+        position, velocity, acceleration = values  # the part of a* fixed by the target, 3D
+        self._feedforward = acceleration + g.kd * velocity + g.kp * position
 
     def _require_target(self) -> None:
         if self._feedforward is None:
@@ -71,4 +72,15 @@ class FrameTask(PointTask):
         g = self.gains
         rate = state.frame_velocity(self.frame_id)[self._rows]
         position = state.frame_position(self.frame_id)[self._rows]
-        return self._feedforward - g.kd * rate - g.kp * position
+        return self._feedforward[self._rows] - g.kd * rate - g.kp * position
+
+    def compute_error(self, state: WholeBodyState) -> np.ndarray:
+        r"""Return :math:`\dot J v - a^*` on ``axes`` [m/s^2], in one pass over the terms."""
+        if self._feedforward is None:
+            self._require_target()
+        g, frame = self.gains, self.frame_id
+        error = state.frame_velocity(frame) * g.kd
+        error += state.frame_drift(frame)
+        error += g.kp * state.frame_position(frame)
+        error -= self._feedforward
+        return error if self._all_axes else error[self._rows]

@@ -86,7 +86,8 @@ class ManipulabilityTask(JointTask):
         self._hessian_index = (
             rows[:, None, None] + 6 * cols[None, :, None] + 6 * nv * cols[None, None, :]
         ).reshape(len(rows) * len(cols), len(cols))
-        self._jacobian_index = np.ix_(rows, cols)
+        self._jacobian_index = _block(rows, cols)
+        self._rates = _block(self.indices)[0]
 
     def value_and_gradient(self, state: WholeBodyState) -> tuple[float, np.ndarray]:
         """Return (w, dw/dtheta) over the task's joints at the state's configuration."""
@@ -108,5 +109,13 @@ class ManipulabilityTask(JointTask):
     def compute_error(self, state: WholeBodyState) -> np.ndarray:
         r"""Return :math:`k_d\dot\theta - k_w\nabla(w/w_{max})` [rad/s^2]."""
         _, factor, direction = self._gradient_parts(state)
-        scale = self.gain * factor / self.w_max
-        return self.damping * state.v[self.indices] - scale * direction
+        direction *= -self.gain * factor / self.w_max
+        direction += self.damping * state.v[self._rates]
+        return direction
+
+
+def _block(*indices: np.ndarray) -> tuple:
+    """Return an index of the block with these rows (and columns): slices where contiguous."""
+    if all(len(i) and np.all(np.diff(i) == 1) for i in indices):
+        return tuple(slice(int(i[0]), int(i[-1]) + 1) for i in indices)
+    return np.ix_(*indices)

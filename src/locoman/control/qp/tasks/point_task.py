@@ -35,6 +35,7 @@ class PointTask(Task):
         self.axes = np.array(axes)
         contiguous = axes == tuple(range(axes[0], axes[0] + len(axes)))
         self._rows = slice(axes[0], axes[0] + len(axes)) if contiguous else self.axes
+        self._all_axes = axes == (0, 1, 2)
 
     def target_acceleration(self, state: WholeBodyState) -> np.ndarray:
         r"""Return :math:`a^*` on ``axes`` [m/s^2]."""
