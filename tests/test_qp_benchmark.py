@@ -2,7 +2,11 @@
 
 from __future__ import annotations
 
-from locoman.bench.qp_step import bench_qp_step
+import numpy as np
+import pytest
+from test_qp_problem import controller_at, setup
+
+from locoman.bench.qp_step import _cold_iterations, _samples, _snapshot, bench_qp_step
 from locoman.sim.comparison import CONTROLLERS, compare_controllers, render_markdown
 
 
@@ -25,3 +29,20 @@ def test_compare_controllers_produces_the_table():
     assert markdown.count("| curve |") == len(CONTROLLERS)
     assert render_markdown(rows) in markdown
     assert set(result["targets"]) >= {"(c) mean w/w_max >= 0.95 on every path"}
+
+
+def test_a_warm_start_takes_fewer_iterations_than_a_cold_one_along_a_run():
+    """On the benchmark's cycle of nearby states (PUMA, torque limits, manipulability on),
+    DAQP warm-started from the last active set, with sides, against each QP solved cold."""
+    controller, _, _ = controller_at("puma", 1, wheel_torque_limit=1.0)
+    state = controller.state
+    samples = _samples(state.robot, setup("puma")[1], state, 60, seed=0)
+    copies, warm = [], []
+    for q, v in samples:
+        command = controller.step(q, v)
+        assert command.found
+        warm.append(command.solution.extras["iterations"])
+        copies.append(_snapshot(controller.qp))
+    cold = _cold_iterations(copies)
+    assert cold > 2.0, "constraints are active along the cycle"
+    assert np.mean(warm[1:]) < 0.5 * cold

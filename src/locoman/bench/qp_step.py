@@ -1,25 +1,65 @@
-"""Time the whole-body QP's control step against a floor measured in the same run.
+"""Time the whole-body QP's control step against a floor and a peer measured in the same run.
 
 The step is :meth:`WholeBodyController.step`: ``computeAllTerms`` and frame
 updates, the tasks' Jacobians, drifts and the kinematic Hessian behind the
-manipulability gradient, the limits, the QP build, the solve and the torques.
-The floor is what no implementation can skip: Pinocchio's ``computeAllTerms``
-plus one bare solve of the same QP by the same solver backend.  The three timings
-are interleaved so that a noisy, shared machine slows them alike; medians are
-reported.
+manipulability gradient, the limits, the in-place QP update, the solve and the
+torques.  The floor is what no implementation can skip: Pinocchio's
+``computeAllTerms`` plus one bare solve of the same QP by the same solver
+backend (a second backend instance solving copies of the very QPs the step
+solved, in the same order, so that it sees the same warm starts).  The peer is
+Pink's differential-IK step on the same model (:mod:`locoman.bench.pink_peer`).
+The timings are interleaved so that a noisy, shared machine slows them alike;
+medians are reported.
 """
 
 from __future__ import annotations
 
+import math
 import time
+from types import SimpleNamespace
 
 import numpy as np
 import pinocchio as pin
 
 from locoman.control.qp.builder import build_controller
+from locoman.control.qp.in_place import InPlaceQp
 from locoman.control.qp.settings import QpSettings
+from locoman.control.qp.solvers import DaqpBackend, make_solver
 from locoman.model.reference import reference_point
 from locoman.model.robot import load_robot
+
+from .pink_peer import pink_available, pink_stepper
+
+
+def _samples(robot, reference, state, count: int, seed: int) -> list[tuple[np.ndarray, np.ndarray]]:
+    """Return ``count`` consistent states (q, v) on a smooth closed cycle near the preferred arm.
+
+    Neighbouring samples differ as much as states 10 ms apart in a run do, so a
+    warm start sees what it would see in a control loop.
+    """
+    rng = np.random.default_rng(seed)
+    phases = rng.uniform(0.0, 2.0 * math.pi, (2, robot.model.nv))
+    amplitude = np.zeros(robot.model.nv)
+    amplitude[:3] = 0.5
+    amplitude[robot.arm_v] = 0.1
+    nu_amplitude = rng.uniform(0.1, 0.3, state.nx)
+    samples = []
+    for k in range(count):
+        s = 2.0 * math.pi * k / count
+        theta = amplitude * np.sin(s + phases[0])
+        theta[robot.arm_v] += reference.arm_configuration
+        nu = nu_amplitude * np.cos(s + phases[1][: state.nx])
+        samples.append((robot.coordinates.to_configuration(theta), state.S @ nu))
+    return samples
+
+
+def _snapshot(qp: InPlaceQp) -> SimpleNamespace:
+    """Return a frozen copy of the arrays a backend's ``solve_in_place`` reads."""
+    return SimpleNamespace(
+        nx=qp.nx,
+        n_equalities=qp.n_equalities,
+        **{k: getattr(qp, k).copy() for k in ("H", "f", "C", "upper", "lower", "sense")},
+    )
 
 
 def bench_qp_step(
@@ -27,60 +67,75 @@ def bench_qp_step(
     solver: str = "daqp",
     repeats: int = 2000,
     native: bool = True,
-    states: int = 16,
+    states: int = 200,
     seed: int = 0,
+    peer: bool = True,
 ) -> dict:
-    """Return {"qp_step_us", "qp_floor_us", "qp_step_over_floor", ...}: medians over ``repeats``.
+    """Return {"qp_step_us", "qp_floor_us", "qp_step_over_floor", "pink_step_us", ...}: medians.
 
     The controller (default :class:`QpSettings`, manipulability task on) is stepped
-    through ``states`` consistent states near the preferred configuration, with
-    targets that keep every task busy.
+    through ``states`` consistent states on a smooth cycle near the preferred
+    configuration, with targets that keep every task busy.  With ``peer`` and Pink
+    installed, Pink's step on the same states is timed in the same loop; without
+    Pink, ``pink_step_us`` is None and ``pink_skipped`` says why.
     """
     robot = load_robot(arm)
     reference = reference_point(robot)
     controller = build_controller(robot, reference, QpSettings(solver=solver, native=native))
     state = controller.state
-    rng = np.random.default_rng(seed)
-    samples = []
-    for _ in range(states):
-        theta = np.zeros(robot.model.nv)
-        theta[:3] = rng.uniform(-1.0, 1.0, 3)
-        theta[robot.arm_v] = reference.arm_configuration + rng.normal(0.0, 0.1, robot.n_arm)
-        q = robot.coordinates.to_configuration(theta)
-        samples.append((q, state.S @ rng.normal(0.0, 0.3, state.nx)))
+    samples = _samples(robot, reference, state, states, seed)
     controller.task("platform").set_target(np.array([0.2, -0.1]))
     state.update(*samples[0])
     p = state.frame_position(robot.ee_frame_id).copy()
     controller.task("end_effector").set_target(p + 0.01, np.array([0.1, 0.0, 0.0]), np.zeros(3))
-    problem = controller.build(*samples[0])
+    floor_solver = make_solver(solver, native)
+    direct = hasattr(floor_solver, "solve_in_place")
+    solve_copy = floor_solver.solve_in_place if direct else floor_solver.solve
+    copies = []
+    for q, v in samples:  # the QPs of the cycle, for the floor and for the cold-start count
+        state.update(q, v)
+        controller.qp.update(state)
+        copies.append(_snapshot(controller.qp) if direct else controller.qp.to_problem())
+    skipped = pink_available() if peer else "not asked for"
+    pink_step = None
+    if skipped is None:
+        pink_step = pink_stepper(
+            robot,
+            samples,
+            p + 0.01,
+            robot.coordinates.to_configuration(_arm_only(robot, reference)),
+        )
     data = robot.model.createData()
     model = robot.model
-    step, floor_model, floor_solve = [], [], []
+    step, floor_model, floor_solve, pink, iterations = [], [], [], [], []
     clock = time.perf_counter
     for i in range(repeats + 50):
         q, v = samples[i % states]
         t0 = clock()
-        controller.step(q, v)
+        command = controller.step(q, v)
         t1 = clock()
         pin.computeAllTerms(model, data, q, v)
         t2 = clock()
-        controller.solver.solve(problem)
+        solve_copy(copies[i % states])
         t3 = clock()
+        peer_time = pink_step(i) if pink_step is not None else 0.0
         if i >= 50:  # warm-up: caches, the solver's first setup
             step.append(t1 - t0)
             floor_model.append(t2 - t1)
             floor_solve.append(t3 - t2)
+            pink.append(peer_time)
+            iterations.append((command.solution.extras or {}).get("iterations", 0))
     step_us = 1e6 * float(np.median(step))
     model_us = 1e6 * float(np.median(floor_model))
     solve_us = 1e6 * float(np.median(floor_solve))
     floor_us = model_us + solve_us
-    return {
+    result = {
         "arm": arm,
         "solver": solver,
         "native": native,
         "repeats": repeats,
-        "variables": len(problem.q),
-        "inequality_rows": 0 if problem.G is None else problem.G.shape[0],
+        "variables": state.nx,
+        "constraint_rows": len(controller.qp.C),
         "qp_step_us": step_us,
         "qp_step_p90_us": 1e6 * float(np.percentile(step, 90)),
         "compute_all_terms_us": model_us,
@@ -88,4 +143,27 @@ def bench_qp_step(
         "qp_floor_us": floor_us,
         "qp_step_over_floor": step_us / floor_us,
         "failures": controller.failures,
+        "solver_iterations_warm": float(np.mean(iterations)),
     }
+    if isinstance(controller.solver, DaqpBackend):
+        result["solver_iterations_cold"] = _cold_iterations(copies)
+    if pink_step is None:
+        result.update(pink_step_us=None, qp_step_over_pink=None, pink_skipped=skipped)
+    else:
+        pink_us = 1e6 * float(np.median(pink))
+        result.update(pink_step_us=pink_us, qp_step_over_pink=step_us / pink_us)
+    return result
+
+
+def _arm_only(robot, reference) -> np.ndarray:
+    """Return the coordinates with the platform at the origin and the arm at its preferred pose."""
+    theta = np.zeros(robot.model.nv)
+    theta[robot.arm_v] = reference.arm_configuration
+    return theta
+
+
+def _cold_iterations(copies: list) -> float:
+    """Return DAQP's mean iteration count over the cycle's QPs, each solved from scratch."""
+    cold = DaqpBackend(warm_start=False)
+    counts = [cold.solve_in_place(qp).extras["iterations"] for qp in copies]
+    return float(np.mean(counts))
