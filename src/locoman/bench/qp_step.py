@@ -8,8 +8,8 @@ torques.  The floor is what no implementation can skip: Pinocchio's
 backend (a second backend instance solving copies of the very QPs the step
 solved, in the same order, so that it sees the same warm starts).  The peer is
 Pink's differential-IK step on the same model (:mod:`locoman.bench.pink_peer`).
-The timings are interleaved so that a noisy, shared machine slows them alike;
-medians are reported.
+Step and floor are interleaved, the peer runs in alternating blocks, so that a
+noisy, shared machine slows them alike; medians are reported.
 """
 
 from __future__ import annotations
@@ -75,9 +75,10 @@ def bench_qp_step(
 
     The controller (default :class:`QpSettings`, manipulability task on) is stepped
     through ``states`` consistent states on a smooth cycle near the preferred
-    configuration, with targets that keep every task busy.  With ``peer`` and Pink
-    installed, Pink's step on the same states is timed in the same loop; without
-    Pink, ``pink_step_us`` is None and ``pink_skipped`` says why.
+    configuration, with targets that keep every task busy, for at least ``repeats``
+    steps.  With ``peer`` and Pink installed, Pink's step on the same states is timed
+    in alternating blocks of the same run; without Pink, ``pink_step_us`` is None
+    and ``pink_skipped`` says why.
     """
     robot = load_robot(arm)
     reference = reference_point(robot)
@@ -105,29 +106,10 @@ def bench_qp_step(
             p + 0.01,
             robot.coordinates.to_configuration(_arm_only(robot, reference)),
         )
-    data = robot.model.createData()
-    model = robot.model
-    step, floor_model, floor_solve, pink, iterations = [], [], [], [], []
-    clock = time.perf_counter
-    for i in range(repeats + 50):
-        q, v = samples[i % states]
-        t0 = clock()
-        command = controller.step(q, v)
-        t1 = clock()
-        pin.computeAllTerms(model, data, q, v)
-        t2 = clock()
-        solve_copy(copies[i % states])
-        t3 = clock()
-        peer_time = pink_step(i) if pink_step is not None else 0.0
-        if i >= 50:  # warm-up: caches, the solver's first setup
-            step.append(t1 - t0)
-            floor_model.append(t2 - t1)
-            floor_solve.append(t3 - t2)
-            pink.append(peer_time)
-            iterations.append((command.solution.extras or {}).get("iterations", 0))
-    step_us = 1e6 * float(np.median(step))
-    model_us = 1e6 * float(np.median(floor_model))
-    solve_us = 1e6 * float(np.median(floor_solve))
+    timed = _time_in_blocks(controller, samples, copies, solve_copy, repeats, pink_step)
+    step_us = 1e6 * float(np.median(timed["step"]))
+    model_us = 1e6 * float(np.median(timed["model"]))
+    solve_us = 1e6 * float(np.median(timed["solve"]))
     floor_us = model_us + solve_us
     result = {
         "arm": arm,
@@ -137,22 +119,57 @@ def bench_qp_step(
         "variables": state.nx,
         "constraint_rows": len(controller.qp.C),
         "qp_step_us": step_us,
-        "qp_step_p90_us": 1e6 * float(np.percentile(step, 90)),
+        "qp_step_p90_us": 1e6 * float(np.percentile(timed["step"], 90)),
         "compute_all_terms_us": model_us,
         "bare_solve_us": solve_us,
         "qp_floor_us": floor_us,
         "qp_step_over_floor": step_us / floor_us,
         "failures": controller.failures,
-        "solver_iterations_warm": float(np.mean(iterations)),
+        "solver_iterations_warm": float(np.mean(timed["iterations"])),
     }
     if isinstance(controller.solver, DaqpBackend):
         result["solver_iterations_cold"] = _cold_iterations(copies)
     if pink_step is None:
         result.update(pink_step_us=None, qp_step_over_pink=None, pink_skipped=skipped)
     else:
-        pink_us = 1e6 * float(np.median(pink))
+        pink_us = 1e6 * float(np.median(timed["pink"]))
         result.update(pink_step_us=pink_us, qp_step_over_pink=step_us / pink_us)
     return result
+
+
+def _time_in_blocks(controller, samples, copies, solve_copy, repeats: int, pink_step) -> dict:
+    """Return the step, floor and peer times [s] and the solver's iterations, per sample.
+
+    One block is a pass over the cycle: each QP step followed by its floor (the
+    model update and the bare solve of the same QP), then Pink's steps over the
+    same states.  Blocks alternate, so a noisy machine slows all timings alike,
+    while neither side runs with the other's data in the caches at every step.
+    A first pass warms up the caches and the solvers.
+    """
+    model = controller.state.model
+    data = model.createData()
+    clock = time.perf_counter
+    timed: dict[str, list] = {k: [] for k in ("step", "model", "solve", "pink", "iterations")}
+    passes = 1 + math.ceil(repeats / len(samples))
+    for block in range(passes):
+        for i, (q, v) in enumerate(samples):
+            t0 = clock()
+            command = controller.step(q, v)
+            t1 = clock()
+            pin.computeAllTerms(model, data, q, v)
+            t2 = clock()
+            solve_copy(copies[i])
+            t3 = clock()
+            if block:
+                timed["step"].append(t1 - t0)
+                timed["model"].append(t2 - t1)
+                timed["solve"].append(t3 - t2)
+                timed["iterations"].append((command.solution.extras or {}).get("iterations", 0))
+        if pink_step is not None:
+            times = [pink_step(i) for i in range(len(samples))]
+            if block:
+                timed["pink"] += times
+    return timed
 
 
 def _arm_only(robot, reference) -> np.ndarray:
