@@ -46,3 +46,45 @@ def test_a_warm_start_takes_fewer_iterations_than_a_cold_one_along_a_run():
     cold = _cold_iterations(copies)
     assert cold > 2.0, "constraints are active along the cycle"
     assert np.mean(warm[1:]) < 0.5 * cold
+
+
+def test_the_pink_peer_keeps_the_rolling_constraint_and_moves_the_tool_to_its_target():
+    """Pink's step (solve_ik with the constraint as an equality) gives A v = 0 and a tool
+    velocity toward the target, on the same model the QP controls."""
+    pink = pytest.importorskip("pink")
+    import pinocchio as pin
+    from pink.tasks import FrameTask
+
+    from locoman.bench.pink_peer import _rolling_constraint
+
+    robot, reference = setup("puma")
+    theta = np.zeros(robot.model.nv)
+    theta[:3] = (0.3, -0.2, 0.4)
+    theta[robot.arm_v] = reference.arm_configuration
+    q = robot.coordinates.to_configuration(theta)
+    configuration = pink.Configuration(robot.model, robot.model.createData(), q)
+    task = FrameTask(robot.ee_frame, position_cost=1.0, orientation_cost=0.0)
+    target = configuration.get_transform_frame_to_world(robot.ee_frame).copy()
+    step = np.array([0.01, -0.02, 0.005])
+    target.translation = target.translation + step
+    task.set_target(target)
+    v = pink.solve_ik(
+        configuration, [task], 0.01, solver="daqp", constraints=[_rolling_constraint(robot)]
+    )
+    matrix = robot.constraints.constraint_matrix(None)
+    assert np.max(np.abs(matrix @ v)) < 1e-9
+    data = robot.model.createData()
+    pin.computeJointJacobians(robot.model, data, q)
+    pin.updateFramePlacements(robot.model, data)
+    jac = pin.getFrameJacobian(robot.model, data, robot.ee_frame_id, pin.LOCAL_WORLD_ALIGNED)
+    velocity = jac[:3] @ v
+    assert velocity @ step > 0.9 * np.linalg.norm(velocity) * np.linalg.norm(step)
+
+
+def test_without_pink_the_peer_is_skipped_with_its_reason(monkeypatch):
+    import locoman.bench.qp_step as qp_step
+
+    monkeypatch.setattr(qp_step, "pink_available", lambda: "Pink is not installed (test)")
+    result = qp_step.bench_qp_step("planar2", repeats=10, states=10)
+    assert result["pink_step_us"] is None and result["qp_step_over_pink"] is None
+    assert result["pink_skipped"] == "Pink is not installed (test)"

@@ -96,7 +96,7 @@ class WholeBodyController:
         solution = solve_in_place(self.solver, self.qp)
         problem = solution.problem
         self.steps += 1
-        if solution.found and np.all(np.isfinite(solution.x)):
+        if solution.found and np.isfinite(solution.x).all():
             x = solution.x
             return QpStep(self.state.torques(x), x, True, problem, solution)
         self.failures += 1

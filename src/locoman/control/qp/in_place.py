@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from operator import attrgetter
 
 import numpy as np
 from qpsolvers import Problem
@@ -34,6 +35,7 @@ from .state import WholeBodyState
 
 EQUALITY = 5
 """DAQP's sense of an equality row: ACTIVE | IMMUTABLE."""
+_weight = attrgetter("weight")
 
 
 class InPlaceQp:
@@ -93,7 +95,7 @@ class InPlaceQp:
     def _layout_tasks(self, state: WholeBodyState) -> None:
         """Allocate the stacked rows of the active tasks and the joint tasks' diagonal."""
         active = [task for task in self.tasks if task.weight != 0.0]
-        self._weights = tuple(task.weight for task in self.tasks)
+        self._weights = tuple(map(_weight, self.tasks))
         self._joint = [task for task in active if isinstance(task, JointTask)]
         row_tasks = [task for task in active if not isinstance(task, JointTask)]
         counts = [task.compute_jacobian(state).shape[0] for task in row_tasks]
@@ -115,7 +117,7 @@ class InPlaceQp:
 
     def update(self, state: WholeBodyState) -> None:
         """Rewrite H, f, C and the bounds for the state's current (q, v)."""
-        if self._weights != tuple(task.weight for task in self.tasks):
+        if self._weights != tuple(map(_weight, self.tasks)):
             self._layout_tasks(state)
         J, e = self._J, self._e
         for task, rows in self._row_tasks:

@@ -173,10 +173,13 @@ class DaqpBackend:
         return self._solve(qp, qp.H, qp.f, qp.C, qp.upper, qp.lower, qp.sense, qp.n_equalities)
 
     def _solve(self, problem, H, f, C, upper, lower, sense, neq: int) -> Solution:
-        """Return the solution of DAQP's call; keep its active set, with sides, for the next."""
-        if self._warm is not None:
-            sense = sense | self._warm
-        x, fval, exitflag, info = daqp.solve(H, f, C, upper, lower, sense)
+        """Return the solution of DAQP's call; keep its active set, with sides, for the next.
+
+        ``sense`` is the template (0, equalities 5); the kept array is the whole sense of
+        the next call, so that a warm start costs no merge with the template.
+        """
+        warm = self._warm
+        x, fval, exitflag, info = daqp.solve(H, f, C, upper, lower, sense if warm is None else warm)
         solution = Solution(problem)
         solution.found = bool(exitflag >= 1)
         solution.extras = {"exitflag": int(exitflag), "iterations": info["iterations"]}
@@ -188,7 +191,8 @@ class DaqpBackend:
                 warm = np.sign(info["lam"]).astype(np.int32)
                 warm &= 3
                 if neq:
-                    warm[len(f) : len(f) + neq] = 0  # equalities keep their own sense
+                    n = len(f)
+                    warm[n : n + neq] = sense[n : n + neq]  # equalities keep their own sense
                 self._warm = warm
         else:
             self._warm = None

@@ -40,8 +40,8 @@ def _adjugate(gram: np.ndarray) -> tuple[np.ndarray, float, float]:
         (a, b, c), (_, e, f), (_, _, i) = gram.tolist()
         c00, c01, c02 = e * i - f * f, c * f - b * i, b * f - c * e
         c12 = b * c - a * f
-        adj = ((c00, c01, c02), (c01, a * i - c * c, c12), (c02, c12, a * e - b * b))
-        return np.array(adj), a * c00 + b * c01 + c * c02, ((a + e + i) / 3.0) ** 3
+        adj = [c00, c01, c02, c01, a * i - c * c, c12, c02, c12, a * e - b * b]
+        return np.array(adj).reshape(3, 3), a * c00 + b * c01 + c * c02, ((a + e + i) / 3.0) ** 3
     if m == 2:
         (a, b), (_, d) = gram.tolist()
         return np.array(((d, -b), (-b, a))), a * d - b * b, ((a + d) / 2.0) ** 2
