@@ -8,9 +8,11 @@ from conftest import ALL_ARMS, assert_close
 from qpsolvers import Problem
 from test_qp_problem import controller_at
 
-from locoman.control.qp import TaskWeights, solve_qp
+from locoman.control.qp import TaskWeights, build_qp, solve_qp
 from locoman.control.qp.in_place import InPlaceQp
+from locoman.control.qp.limits import TorqueLimit, VelocityLimit
 from locoman.control.qp.solvers import DaqpBackend
+from locoman.control.qp.tasks import JointTask
 
 
 def assert_same_qp(fast: Problem, reference: Problem, atol: float) -> None:
@@ -99,3 +101,30 @@ def test_the_warm_start_marks_each_active_bound_on_its_side():
     warm = backend.solve_in_place(qp)
     assert_close(warm.x, [1.5, -1.5], 1e-12, "the clipped minimum")
     assert warm.extras["iterations"] < cold.extras["iterations"]
+
+
+class Damping(JointTask):
+    """A joint task on scattered joints: damp their rates."""
+
+    def compute_error(self, state):
+        return state.v[self.indices]
+
+
+def test_scattered_columns_are_gathered_and_scattered_like_build_qp():
+    """Limits and joint tasks on non-contiguous joints take the gather path of the in-place QP."""
+    controller, q, v = controller_at("panda", 4)
+    state = controller.state
+    scattered = state.arm_v[[0, 2, 5]]
+    rates = np.full(3, 0.05)  # tight enough to bind
+    tasks = [*controller.tasks.values(), Damping("damping", state, scattered, 2.0)]
+    limits = [
+        *controller.limits.values(),
+        VelocityLimit(state, scattered, rates, period=0.01, name="scattered_speed"),
+        TorqueLimit(state, np.r_[np.inf, 3.0, np.full(state.nx - 2, np.inf)], name="left"),
+    ]
+    state.update(q, v)
+    reference = build_qp(state, tasks, limits)
+    qp = InPlaceQp(state, tasks, limits)
+    qp.update(state)
+    assert_same_qp(qp.to_problem(), reference, 1e-10)
+    assert_close(DaqpBackend().solve_in_place(qp).x, solve_qp(reference, "daqp").x, 1e-10, "nu_dot")

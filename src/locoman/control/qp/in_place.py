@@ -76,7 +76,7 @@ class InPlaceQp:
             if bounds.inactive:
                 continue
             if bounds.variable == "acceleration" and not bounds.equality:
-                self._box.append(limit)
+                self._box.append((limit, bounds.columns))
             else:
                 (equalities if bounds.equality else torques).append((limit, len(bounds.lower)))
         self.n_equalities = sum(n for _, n in equalities)
@@ -88,9 +88,16 @@ class InPlaceQp:
         self.sense[nx : nx + self.n_equalities] = EQUALITY
         start = 0
         for limit, n in equalities + torques:
-            self._rows.append((limit, slice(start, start + n), slice(nx + start, nx + start + n)))
+            bound_rows = slice(nx + start, nx + start + n)
+            views = (self.C[start : start + n], self.upper[bound_rows], self.lower[bound_rows])
+            self._rows.append((limit, *views))
             start += n
+        self._inequalities = [views for _, *views in self._rows[len(equalities) :]]
         self._box_upper, self._box_lower = self.upper[:nx], self.lower[:nx]
+        self._box = [
+            (limit, cols, *_views(cols, self._box_upper, self._box_lower))
+            for limit, cols in self._box
+        ]
 
     def _layout_tasks(self, state: WholeBodyState) -> None:
         """Allocate the stacked rows of the active tasks and the joint tasks' diagonal."""
@@ -114,6 +121,7 @@ class InPlaceQp:
         for task in self._joint:
             diagonal[task.columns] += task.weight
         self._diagonal = np.diag(diagonal)
+        self._joint_views = [(task, *_views(task.columns, self.f)) for task in self._joint]
 
     def update(self, state: WholeBodyState) -> None:
         """Rewrite H, f, C and the bounds for the state's current (q, v)."""
@@ -128,8 +136,11 @@ class InPlaceQp:
         self.H += self._diagonal
         np.dot(e * self._scale_flat, reduced, out=self.f)
         f = self.f
-        for task in self._joint:
-            f[task.columns] += task.weight * task.compute_error(state)
+        for task, view in self._joint_views:
+            if view is None:
+                f[task.columns] += task.weight * task.compute_error(state)
+            else:
+                view += task.weight * task.compute_error(state)
         self._update_limits(state)
 
     def _update_limits(self, state: WholeBodyState) -> None:
@@ -137,39 +148,47 @@ class InPlaceQp:
         upper, lower = self._box_upper, self._box_lower
         upper.fill(np.inf)
         lower.fill(-np.inf)
-        for limit in self._box:
+        for limit, cols, upper_view, lower_view in self._box:
             bounds = limit.compute_bounds(state)
-            cols = bounds.columns
-            if isinstance(cols, slice):  # a view: intersect without a gather and a scatter
-                np.minimum(upper[cols], bounds.upper, out=upper[cols])
-                np.maximum(lower[cols], bounds.lower, out=lower[cols])
+            if upper_view is not None:  # a view: intersect without a gather and a scatter
+                np.minimum(upper_view, bounds.upper, out=upper_view)
+                np.maximum(lower_view, bounds.lower, out=lower_view)
             else:
                 upper[cols] = np.minimum(upper[cols], bounds.upper)
                 lower[cols] = np.maximum(lower[cols], bounds.lower)
-        for limit, rows, bound_rows in self._rows:
+        for limit, rows, upper_rows, lower_rows in self._rows:
             bounds = limit.compute_bounds(state)
             cols = bounds.columns
             if bounds.variable == "acceleration":
-                self.C[rows] = state.identity_x[cols]
-                self.upper[bound_rows] = bounds.upper
-                self.lower[bound_rows] = bounds.lower
+                rows[:] = state.identity_x[cols]
+                upper_rows[:] = bounds.upper
+                lower_rows[:] = bounds.lower
                 continue
-            self.C[rows] = state.reduced_mass[cols]
+            rows[:] = state.reduced_mass[cols]
             bias = state.reduced_bias[cols]
-            np.subtract(bounds.upper, bias, out=self.upper[bound_rows])
-            np.subtract(bounds.lower, bias, out=self.lower[bound_rows])
+            np.subtract(bounds.upper, bias, out=upper_rows)
+            np.subtract(bounds.lower, bias, out=lower_rows)
 
     def to_problem(self) -> Problem:
-        """Return a copy of the QP as a ``qpsolvers.Problem`` (rows split as in build_qp)."""
+        """Return a copy of the QP as a ``qpsolvers.Problem`` (rows split as in build_qp:
+        each two-sided block as its upper rows, then its lower rows negated)."""
         nx, neq = self.nx, self.n_equalities
-        C, upper, lower = self.C, self.upper[nx:], self.lower[nx:]
-        G = np.vstack([C[neq:], -C[neq:]]) if len(C) > neq else None
-        h = np.concatenate([upper[neq:], -lower[neq:]]) if len(C) > neq else None
+        C, upper = self.C, self.upper[nx:]
+        blocks = self._inequalities
+        G = np.vstack([m for rows, _, _ in blocks for m in (rows, -rows)]) if blocks else None
+        h = np.concatenate([b for _, up, lo in blocks for b in (up, -lo)]) if blocks else None
         A = C[:neq].copy() if neq else None
         b = upper[:neq].copy() if neq else None
         return Problem(
             self.H.copy(), self.f.copy(), G, h, A, b, self.lower[:nx].copy(), self.upper[:nx].copy()
         )
+
+
+def _views(columns: slice | np.ndarray, *arrays: np.ndarray) -> tuple:
+    """Return each array's view on ``columns`` if they are a slice, else Nones (a gather)."""
+    if isinstance(columns, slice):
+        return tuple(array[columns] for array in arrays)
+    return (None,) * len(arrays)
 
 
 def solve_in_place(solver, qp: InPlaceQp):
