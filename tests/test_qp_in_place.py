@@ -90,17 +90,30 @@ def box_qp(lower: float, upper: float) -> InPlaceQp:
     return qp
 
 
-def test_the_warm_start_marks_each_active_bound_on_its_side():
+def test_the_warm_start_of_a_problem_marks_each_active_bound_on_its_side():
     """x0 ends at its upper bound, x1 at its lower one: DAQP's sense bits 1 and 1 | 2."""
     backend = DaqpBackend()
-    qp = box_qp(-1.0, 1.0)
-    cold = backend.solve_in_place(qp)
+    problem = Problem(np.eye(2), np.array([-3.0, 3.0]), lb=np.full(2, -1.0), ub=np.full(2, 1.0))
+    cold = backend.solve(problem)
     assert_close(cold.x, [1.0, -1.0], 1e-12, "the clipped minimum")
     assert backend._warm.tolist() == [1, 3]
-    qp.upper[:], qp.lower[:] = 1.5, -1.5  # the same active set, moved
-    warm = backend.solve_in_place(qp)
+    problem.lb[:], problem.ub[:] = -1.5, 1.5  # the same active set, moved
+    warm = backend.solve(problem)
     assert_close(warm.x, [1.5, -1.5], 1e-12, "the clipped minimum")
     assert warm.extras["iterations"] < cold.extras["iterations"]
+
+
+def test_the_in_place_solver_keeps_its_active_set_and_survives_a_refused_qp():
+    backend = DaqpBackend()
+    cold = backend.solve_in_place(box_qp(-1.0, 1.0))
+    warm = backend.solve_in_place(box_qp(-1.5, 1.5))
+    assert_close(warm.x, [1.5, -1.5], 1e-12, "the clipped minimum")
+    assert warm.extras["iterations"] < cold.extras["iterations"]
+    crossed = backend.solve_in_place(box_qp(1.0, -1.0))  # lower > upper: DAQP refuses it
+    assert not crossed.found and crossed.extras["exitflag"] < 0
+    again = backend.solve_in_place(box_qp(-2.0, 2.0))
+    assert again.found
+    assert_close(again.x, [2.0, -2.0], 1e-12, "solved after the refusal")
 
 
 class Damping(JointTask):

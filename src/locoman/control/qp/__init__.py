@@ -10,6 +10,7 @@ from .blocks import Bounds, Objective
 from .builder import actuator_effort, build_controller
 from .controller import QpStep, WholeBodyController
 from .fallback import SafeStop
+from .in_place import InPlaceQp
 from .problem import (
     build_full_qp,
     build_qp,
@@ -33,6 +34,7 @@ __all__ = [
     "Bounds",
     "QpStep",
     "DaqpBackend",
+    "InPlaceQp",
     "Objective",
     "ProxqpBackend",
     "QpSettings",

@@ -121,9 +121,11 @@ class DaqpBackend:
 
     DAQP's multipliers are positive at an active upper bound and negative at an
     active lower bound; its sense bits are ACTIVE = 1, LOWER = 2, IMMUTABLE = 4.
-    The warm start marks each constraint active at the side its multiplier says
-    (1 or 3): with the side lost, every active lower bound is first tried at its
-    upper bound and the warm start takes more iterations than a cold one.
+    :meth:`solve` (a ``Problem``, one ``daqp.solve`` call) marks each constraint
+    active at the side its multiplier says (1 or 3): with the side lost, every
+    active lower bound is first tried at its upper bound and the warm start takes
+    more iterations than a cold one.  :meth:`solve_in_place` keeps a ``daqp.Model``
+    whose workspace carries the active set, sides included, from one solve to the next.
     """
 
     name = "daqp"
@@ -132,6 +134,9 @@ class DaqpBackend:
         self.warm_start = warm_start
         self._warm: np.ndarray | None = None
         self._shape: tuple[int, int, int] | None = None
+        self._model: daqp.Model | None = None
+        self._model_shape: tuple[int, int, int] | None = None
+        self._model_warm = False
 
     def _setup(self, n: int, neq: int, nin: int) -> None:
         self._shape = (n, neq, nin)
@@ -166,11 +171,35 @@ class DaqpBackend:
         return self._solve(problem, problem.P, problem.q, matrix, upper, lower, self._sense, neq)
 
     def solve_in_place(self, qp: InPlaceQp) -> Solution:
-        """Return DAQP's solution of the preallocated QP (no copy, no conversion)."""
+        """Return DAQP's solution of the preallocated QP, through one ``daqp.Model``.
+
+        The model's workspace is allocated on the first call and updated with the QP's
+        arrays afterwards; DAQP then starts from the active set, sides included, that
+        its last solve left (unless ``warm_start`` is False or that solve failed: the
+        QP's own sense is passed again).  A refused update (a QP DAQP cannot take, e.g.
+        crossed bounds) is a failed solve, and the next call sets the model up anew.
+        """
         shape = (qp.nx, qp.n_equalities, len(qp.C))
-        if self._shape != shape:
-            self._shape, self._warm = shape, None
-        return self._solve(qp, qp.H, qp.f, qp.C, qp.upper, qp.lower, qp.sense, qp.n_equalities)
+        if self._model is None or self._model_shape != shape:
+            self._model, self._model_shape = daqp.Model(), shape
+            flag = self._model.setup(qp.H, qp.f, qp.C, qp.upper, qp.lower, qp.sense)[0]
+        else:
+            rows = qp.C if len(qp.C) else None  # the model's update refuses a 0-row matrix
+            sense = None if self.warm_start and self._model_warm else qp.sense
+            flag = self._model.update(qp.H, qp.f, rows, qp.upper, qp.lower, sense)
+        if flag < 0:
+            self._model = None
+            solution = _failed(qp, f"daqp: the workspace refused the QP (exit flag {flag})")
+            solution.extras["exitflag"] = int(flag)
+            return solution
+        x, fval, exitflag, info = self._model.solve()
+        solution = Solution(qp)
+        solution.found = self._model_warm = bool(exitflag >= 1)
+        solution.extras = {"exitflag": int(exitflag), "iterations": info["iterations"]}
+        if solution.found:
+            solution.x = x
+            solution.obj = fval
+        return solution
 
     def _solve(self, problem, H, f, C, upper, lower, sense, neq: int) -> Solution:
         """Return the solution of DAQP's call; keep its active set, with sides, for the next.
