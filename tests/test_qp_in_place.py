@@ -141,3 +141,23 @@ def test_scattered_columns_are_gathered_and_scattered_like_build_qp():
     qp.update(state)
     assert_same_qp(qp.to_problem(), reference, 1e-10)
     assert_close(DaqpBackend().solve_in_place(qp).x, solve_qp(reference, "daqp").x, 1e-10, "nu_dot")
+
+
+def test_the_state_reads_pinocchio_through_views_that_follow_each_update():
+    """The frame origins and M, h are views into Pinocchio's data: after a second update they
+    hold the second state's values (against a fresh Data of the same model)."""
+    import pinocchio as pin
+
+    controller, q, v = controller_at("kinova", 6)
+    state = controller.state
+    frame = state.robot.ee_frame_id
+    first = state.frame_position(frame).copy()
+    q2 = pin.integrate(state.model, q, np.full(state.nv, 0.2))
+    state.update(q2, v)
+    data = state.model.createData()
+    pin.computeAllTerms(state.model, data, q2, v)
+    pin.updateFramePlacements(state.model, data)
+    assert np.max(np.abs(first - data.oMf[frame].translation)) > 1e-3, "the frame moved"
+    assert_close(state.frame_position(frame), data.oMf[frame].translation, 1e-14, "origin")
+    assert_close(state.reduced_mass, state.St @ data.M @ state.S, 1e-12, "S^T M S")
+    assert_close(state.reduced_bias, state.St @ data.nle, 1e-12, "S^T h")

@@ -79,7 +79,10 @@ class WholeBodyState:
         self._arm_q = [(s.start, s.stop - s.start) for s in robot.arm_q]
         scalar = all(n == 1 for _, n in self._arm_q)
         self._arm_q_index = np.array([i for i, _ in self._arm_q]) if scalar else None
-        self._placements = self.data.oMf  # one binding call less per frame_position
+        # Views into the data's own memory, which Pinocchio's algorithms overwrite in place
+        # (checked in test_qp_in_place.py): read without a binding call per step.
+        self._origins: dict[int, np.ndarray] = {}
+        self._mass, self._bias = self.data.M, self.data.nle
         self.q = pin.neutral(model)
         self.v = np.zeros(self.nv)
         self.update(self.q, self.v)
@@ -99,8 +102,8 @@ class WholeBodyState:
         self.q, self.v = q, v
         self._hessians_ready = False
         # ndarray.dot: for these small matrices it costs half of the @ operator's dispatch
-        self.reduced_mass = self.St.dot(data.M).dot(self.S)
-        self.reduced_bias = self.St.dot(data.nle)
+        self.reduced_mass = self.St.dot(self._mass).dot(self.S)
+        self.reduced_bias = self.St.dot(self._bias)
         self._arm_positions: np.ndarray | None = None
 
     @property
@@ -131,7 +134,10 @@ class WholeBodyState:
 
     def frame_position(self, frame_id: int) -> np.ndarray:
         """Return the frame's origin in the world [m]."""
-        return self._placements[frame_id].translation
+        origin = self._origins.get(frame_id)
+        if origin is None:
+            origin = self._origins[frame_id] = self.data.oMf[frame_id].translation
+        return origin
 
     def frame_jacobian(self, frame_id: int) -> np.ndarray:
         """Return the frame's 6 x nv Jacobian (linear; angular), LOCAL_WORLD_ALIGNED."""
