@@ -29,6 +29,14 @@ _LWA = pin.LOCAL_WORLD_ALIGNED
 REFERENCE_FRAME = "qp_reference_point"
 
 
+def as_index(indices: np.ndarray) -> slice | np.ndarray:
+    """Return ``indices`` as a slice when they are contiguous (a view, not a gather), else as is."""
+    indices = np.asarray(indices, dtype=int)
+    if len(indices) and np.all(np.diff(indices) == 1):
+        return slice(int(indices[0]), int(indices[-1]) + 1)
+    return indices
+
+
 class WholeBodyState:
     """Model, data and the per-instant terms of a mobile manipulator's constrained dynamics.
 
@@ -89,10 +97,7 @@ class WholeBodyState:
 
     def columns_of(self, v_indices: np.ndarray) -> slice | np.ndarray:
         """Return the entries of nu for actuated velocity indices: a slice if contiguous."""
-        columns = self.x_index[np.asarray(v_indices, dtype=int)]
-        if len(columns) and np.all(np.diff(columns) == 1):
-            return slice(int(columns[0]), int(columns[-1]) + 1)
-        return columns
+        return as_index(self.x_index[np.asarray(v_indices, dtype=int)])
 
     def update(self, q: np.ndarray, v: np.ndarray) -> None:
         """Recompute the kinematics and dynamics at (q, v); ``v`` must satisfy A v = 0."""

@@ -16,7 +16,7 @@ from __future__ import annotations
 import numpy as np
 
 from locoman.control.qp.blocks import Bounds
-from locoman.control.qp.state import WholeBodyState
+from locoman.control.qp.state import WholeBodyState, as_index
 from locoman.errors import ParameterError
 
 from .limit import Limit, check_positive
@@ -70,8 +70,8 @@ class PositionLimit(Limit):
         self._columns = state.columns_of(self.indices)
         self._lo = lower[bounded] + margin
         self._hi = upper[bounded] - margin
-        self._positions = _contiguous(bounded)
-        self._rates = _contiguous(self.indices)
+        self._positions = as_index(bounded)
+        self._rates = as_index(self.indices)
         self._map, self._offset = self._candidates(period, horizon)
 
     def _candidates(self, t: float, h: float) -> tuple[np.ndarray, np.ndarray]:
@@ -107,10 +107,3 @@ class PositionLimit(Limit):
             np.maximum(t_down, h_down),
             np.minimum(t_up, h_up),
         )
-
-
-def _contiguous(indices: np.ndarray) -> slice | np.ndarray:
-    """Return ``indices`` as a slice when they are contiguous (a view instead of a gather)."""
-    if len(indices) and np.all(np.diff(indices) == 1):
-        return slice(int(indices[0]), int(indices[-1]) + 1)
-    return indices

@@ -8,7 +8,7 @@ from __future__ import annotations
 import numpy as np
 
 from locoman.control.qp.blocks import Bounds
-from locoman.control.qp.state import WholeBodyState
+from locoman.control.qp.state import WholeBodyState, as_index
 from locoman.errors import ParameterError
 
 from .limit import Limit, check_actuated, check_positive
@@ -45,10 +45,7 @@ class VelocityLimit(Limit):
         self.period = check_positive(name, "period", period)
         self.scale = check_positive(name, "scale", scale)
         self._columns = state.columns_of(self.indices)
-        contiguous = len(self.indices) and np.all(np.diff(self.indices) == 1)
-        self._rates = (
-            slice(int(self.indices[0]), int(self.indices[-1]) + 1) if contiguous else self.indices
-        )
+        self._rates = as_index(self.indices)
         self._inverse_period = 1.0 / self.period
         self._reach_high = self.scale * limits / self.period
         self._reach_low = -self._reach_high

@@ -20,7 +20,7 @@ import math
 
 import numpy as np
 
-from locoman.control.qp.state import WholeBodyState
+from locoman.control.qp.state import WholeBodyState, as_index
 from locoman.errors import ParameterError
 from locoman.model.manipulability import Manipulability, manipulability_gradient_of_jacobian
 
@@ -87,7 +87,7 @@ class ManipulabilityTask(JointTask):
             rows[:, None, None] + 6 * cols[None, :, None] + 6 * nv * cols[None, None, :]
         ).reshape(len(rows) * len(cols), len(cols))
         self._jacobian_index = _block(rows, cols)
-        self._rates = _block(self.indices)[0]
+        self._rates = as_index(self.indices)
 
     def value_and_gradient(self, state: WholeBodyState) -> tuple[float, np.ndarray]:
         """Return (w, dw/dtheta) over the task's joints at the state's configuration."""
@@ -114,8 +114,7 @@ class ManipulabilityTask(JointTask):
         return direction
 
 
-def _block(*indices: np.ndarray) -> tuple:
-    """Return an index of the block with these rows (and columns): slices where contiguous."""
-    if all(len(i) and np.all(np.diff(i) == 1) for i in indices):
-        return tuple(slice(int(i[0]), int(i[-1]) + 1) for i in indices)
-    return np.ix_(*indices)
+def _block(rows: np.ndarray, cols: np.ndarray) -> tuple:
+    """Return the index of the block (rows, cols): two slices if both are contiguous."""
+    index = (as_index(rows), as_index(cols))
+    return index if all(isinstance(i, slice) for i in index) else np.ix_(rows, cols)
