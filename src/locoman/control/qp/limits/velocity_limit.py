@@ -8,7 +8,7 @@ from __future__ import annotations
 import numpy as np
 
 from locoman.control.qp.blocks import Bounds
-from locoman.control.qp.state import WholeBodyState
+from locoman.control.qp.state import WholeBodyState, as_index
 from locoman.errors import ParameterError
 
 from .limit import Limit, check_actuated, check_positive
@@ -45,13 +45,14 @@ class VelocityLimit(Limit):
         self.period = check_positive(name, "period", period)
         self.scale = check_positive(name, "scale", scale)
         self._columns = state.columns_of(self.indices)
+        self._rates = as_index(self.indices)
         self._inverse_period = 1.0 / self.period
         self._reach_high = self.scale * limits / self.period
         self._reach_low = -self._reach_high
 
     def compute_bounds(self, state: WholeBodyState) -> Bounds:
         """Return ((-qdot_max - qdot)/T, (qdot_max - qdot)/T) on the joints' accelerations."""
-        scaled = state.v[self.indices] * self._inverse_period
+        scaled = state.v[self._rates] * self._inverse_period
         return Bounds(
             "acceleration", self._columns, self._reach_low - scaled, self._reach_high - scaled
         )

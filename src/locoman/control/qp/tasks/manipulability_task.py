@@ -20,7 +20,7 @@ import math
 
 import numpy as np
 
-from locoman.control.qp.state import WholeBodyState
+from locoman.control.qp.state import WholeBodyState, as_index
 from locoman.errors import ParameterError
 from locoman.model.manipulability import Manipulability, manipulability_gradient_of_jacobian
 
@@ -40,8 +40,8 @@ def _adjugate(gram: np.ndarray) -> tuple[np.ndarray, float, float]:
         (a, b, c), (_, e, f), (_, _, i) = gram.tolist()
         c00, c01, c02 = e * i - f * f, c * f - b * i, b * f - c * e
         c12 = b * c - a * f
-        adj = ((c00, c01, c02), (c01, a * i - c * c, c12), (c02, c12, a * e - b * b))
-        return np.array(adj), a * c00 + b * c01 + c * c02, ((a + e + i) / 3.0) ** 3
+        adj = [c00, c01, c02, c01, a * i - c * c, c12, c02, c12, a * e - b * b]
+        return np.array(adj).reshape(3, 3), a * c00 + b * c01 + c * c02, ((a + e + i) / 3.0) ** 3
     if m == 2:
         (a, b), (_, d) = gram.tolist()
         return np.array(((d, -b), (-b, a))), a * d - b * b, ((a + d) / 2.0) ** 2
@@ -86,7 +86,8 @@ class ManipulabilityTask(JointTask):
         self._hessian_index = (
             rows[:, None, None] + 6 * cols[None, :, None] + 6 * nv * cols[None, None, :]
         ).reshape(len(rows) * len(cols), len(cols))
-        self._jacobian_index = np.ix_(rows, cols)
+        self._jacobian_index = _block(rows, cols)
+        self._rates = as_index(self.indices)
 
     def value_and_gradient(self, state: WholeBodyState) -> tuple[float, np.ndarray]:
         """Return (w, dw/dtheta) over the task's joints at the state's configuration."""
@@ -108,5 +109,12 @@ class ManipulabilityTask(JointTask):
     def compute_error(self, state: WholeBodyState) -> np.ndarray:
         r"""Return :math:`k_d\dot\theta - k_w\nabla(w/w_{max})` [rad/s^2]."""
         _, factor, direction = self._gradient_parts(state)
-        scale = self.gain * factor / self.w_max
-        return self.damping * state.v[self.indices] - scale * direction
+        direction *= -self.gain * factor / self.w_max
+        direction += self.damping * state.v[self._rates]
+        return direction
+
+
+def _block(rows: np.ndarray, cols: np.ndarray) -> tuple:
+    """Return the index of the block (rows, cols): two slices if both are contiguous."""
+    index = (as_index(rows), as_index(cols))
+    return index if all(isinstance(i, slice) for i in index) else np.ix_(rows, cols)
