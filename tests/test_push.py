@@ -215,3 +215,10 @@ def test_a_plant_without_a_wrist_sensor_reads_no_wrench():
     reading = plant.read_sensors()
     assert reading.wrench is None
     assert reading.arm_positions.shape == (2,)
+
+
+def test_the_command_offers_the_library_s_surfaces():
+    from locoman.cli_push import SURFACES as OFFERED
+    from locoman.sim.surface_path import SURFACES
+
+    assert OFFERED == SURFACES

@@ -5,7 +5,9 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from locoman.sim.surface_path import SURFACES
+SURFACES = ("away", "towards", "sideways", "curve")
+"""The plate's paths (:data:`locoman.sim.surface_path.SURFACES`, named here so that building
+the parser imports no numerical library; a test keeps the two equal)."""
 
 _SHOWN = (
     "contact_time_fraction", "force_error_rms_n", "force_error_max_n", "min_manipulability_ratio",
