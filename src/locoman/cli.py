@@ -150,48 +150,10 @@ def _load_robot(args: argparse.Namespace, arm: str):
 
 def scenario_from_args(args: argparse.Namespace, arm: str, trajectory: str):
     """Return the :class:`~locoman.sim.scenario.Scenario` the command line asks for (validated)."""
-    from locoman.control.measurement import MeasurementFaults
-    from locoman.control.platform_law import Gains
-    from locoman.control.qp import QpSettings, TaskWeights
-    from locoman.control.settings import ControllerSettings, EstimatorSettings
-    from locoman.control.smoothing import SmoothingSettings
-    from locoman.sim.faults import PlatformFaults
-    from locoman.sim.scenario import FaultSettings, PlantSettings, Scenario
+    from locoman.sim.options import BY_NAME, scenario_from_options
 
-    kind = getattr(args, "controller", "paper")
-    qp = QpSettings(
-        solver=getattr(args, "solver", "daqp"),
-        weights=TaskWeights() if getattr(args, "manipulability", True) else TaskWeights(
-            manipulability=0.0
-        ),
-        wheel_torque_limit=args.wheel_torque_limit if kind == "qp" else None,
-    )  # fmt: skip
-    return Scenario(
-        arm=arm,
-        ee=getattr(args, "ee", None),
-        trajectory=trajectory,
-        duration=getattr(args, "duration", None),
-        estimator=EstimatorSettings(
-            delay=args.delay,
-            smoothing=SmoothingSettings(window=args.window, degree=args.degree),
-            odometry=args.odometry,
-        ),
-        controller=ControllerSettings(kind=kind, gains=Gains(args.omega_n, args.zeta), qp=qp),
-        plant=PlantSettings(
-            kind=args.plant or ("full" if kind == "qp" else "reduced"),
-            mass_scale=args.mass_scale,
-        ),
-        faults=FaultSettings(
-            link=MeasurementFaults(
-                noise_std=args.noise, drop_probability=args.drop, seed=args.seed
-            ),
-            platform=PlatformFaults(
-                wheel_torque_limit=args.wheel_torque_limit if kind == "paper" else None,
-                stale_odometry=tuple(args.stale_odometry) if args.stale_odometry else None,
-            ),
-            hand_jump=tuple(args.hand_jump) if args.hand_jump else None,
-        ),
-    )
+    values = {k: v for k, v in vars(args).items() if k in BY_NAME}
+    return scenario_from_options({**values, "arm": arm, "trajectory": trajectory})
 
 
 def _check_html(path: str | None, force: bool) -> Path | None:
@@ -293,54 +255,25 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     return 0
 
 
-def _add_run_options(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--delay", type=int, default=5, help="measurement delay [samples]")
-    parser.add_argument(
-        "--omega-n", type=float, default=2.0,
-        help="natural frequency of the outer loop for P_r [rad/s]",
-    )  # fmt: skip
-    parser.add_argument(
-        "--zeta", type=float, default=1.2, help="damping ratio of the outer loop for P_r"
-    )
-    parser.add_argument(
-        "--odometry", choices=("ideal", "encoders"), default="ideal",
-        help="the controller's pose: the ideal pose sensor, or dead reckoning from the wheels",
-    )  # fmt: skip
-    parser.add_argument(
-        "--plant", choices=("reduced", "full"),
-        help="reduced: platform dynamics + passive arm (paper); full: platform + arm "
-        "(default: reduced for the paper controller, full for the QP)",
-    )  # fmt: skip
-    parser.add_argument(
-        "--mass-scale", type=float, default=1.0,
-        help="scale the platform body's mass and inertia in the plant only (a model error)",
-    )  # fmt: skip
-    parser.add_argument("--window", type=int, default=20, help="smoothing window [samples]")
-    parser.add_argument("--degree", type=int, default=2, help="smoothing polynomial degree")
-    parser.add_argument(
-        "--noise",
-        type=float,
-        default=0.0,
-        help="std of the measurement noise on the joints [rad] and odometry [m, rad]",
-    )
-    faults = parser.add_argument_group("faults (recorded in metrics.json)")
-    faults.add_argument("--drop", type=float, default=0.0, help="probability of losing a sample")
-    faults.add_argument("--seed", type=int, default=0, help="seed of the noise and drops")
-    faults.add_argument("--wheel-torque-limit", type=float, help="saturate wheel torques [N m]")
-    faults.add_argument(
-        "--stale-odometry",
-        type=float,
-        nargs=2,
-        metavar=("START", "DURATION"),
-        help="freeze the odometry the controller receives [s]",
-    )
-    faults.add_argument(
-        "--hand-jump",
-        type=float,
-        nargs=3,
-        metavar=("TIME", "DX", "DY"),
-        help="the operator's hand jumps by (DX, DY) [m] at TIME [s]",
-    )
+def _add_options(parser: argparse.ArgumentParser, group: str, skip: tuple = ()) -> None:
+    from locoman.sim.options import FAULTS, OPTIONS
+
+    faults = None
+    chosen = (o for o in OPTIONS if o.group in (group, FAULTS) or group == "all")
+    for option in (o for o in chosen if o.name not in skip):
+        if option.group == FAULTS and faults is None:
+            faults = parser.add_argument_group("faults (recorded in metrics.json)")
+        target = faults if option.group == FAULTS else parser
+        if option.kind is bool:
+            target.add_argument(option.flag, action="store_true", help=option.help)
+            continue
+        target.add_argument(
+            option.flag, type=option.kind, default=option.default, help=option.help,
+            choices=option.choices, nargs=option.nargs, metavar=option.metavar,
+        )  # fmt: skip
+
+
+def _add_output_options(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--html", metavar="FILE",
         help="also write the run as one self-contained, offline-playable HTML animation",
@@ -397,7 +330,8 @@ def build_parser() -> argparse.ArgumentParser:
     rep.add_argument("--robot", help=_ROBOT_HELP)
     rep.add_argument("--ee", help="end-effector frame of --robot (default: printed rule)")
     _add_robot_options(rep)
-    _add_run_options(rep)
+    _add_options(rep, "run")
+    _add_output_options(rep)
     rep.set_defaults(func=_cmd_reproduce)
 
     sim = sub.add_parser("simulate", help="one scenario with any arm")
@@ -405,19 +339,9 @@ def build_parser() -> argparse.ArgumentParser:
     sim.add_argument("--robot", help=_ROBOT_HELP)
     sim.add_argument("--ee", help="end-effector frame (required with an arm URDF path)")
     _add_robot_options(sim)
-    sim.add_argument("--trajectory", default="line", help="line, slant, curve or PATH.csv")
-    sim.add_argument("--duration", type=float, help="simulated time [s] (default 20)")
     sim.add_argument("--out", default="out/simulate", help="output directory")
-    sim.add_argument(
-        "--controller", choices=("paper", "qp"), default="paper",
-        help="paper: the decoupled law with the passive arm; qp: the whole-body QP",
-    )  # fmt: skip
-    sim.add_argument("--solver", default="daqp", help="QP solver (qp controller)")
-    sim.add_argument(
-        "--no-manipulability", dest="manipulability", action="store_false",
-        help="switch the QP's manipulability task off",
-    )  # fmt: skip
-    _add_run_options(sim)
+    _add_options(sim, "all", skip=("arm", "ee"))  # with --robot, above
+    _add_output_options(sim)
     sim.set_defaults(func=_cmd_simulate)
 
     bench = sub.add_parser("bench", help="time the control step and a whole scenario")
