@@ -196,7 +196,9 @@ def scenario_from_options(values: Mapping[str, Any]) -> Scenario:
             kind=o["plant"] or ("full" if kind == "qp" else "reduced"), mass_scale=o["mass_scale"]
         ),
         faults=FaultSettings(
-            link=MeasurementFaults(noise_std=o["noise"], drop_probability=o["drop"], seed=o["seed"]),
+            link=MeasurementFaults(
+                noise_std=o["noise"], drop_probability=o["drop"], seed=o["seed"]
+            ),
             platform=PlatformFaults(
                 wheel_torque_limit=o["wheel_torque_limit"] if kind == "paper" else None,
                 stale_odometry=tuple(o["stale_odometry"]) if o["stale_odometry"] else None,
