@@ -1,5 +1,5 @@
-"""The package's layers: imports go one way (model <- paper <- control <- sim <- outputs <-
-bench, cli), and library errors do not speak of command-line flags."""
+"""The package's layers: imports go one way (model <- paper <- control <- sim <- outputs <- sweep
+<- bench, cli), and library errors do not speak of command-line flags."""
 
 from __future__ import annotations
 
@@ -8,8 +8,8 @@ import re
 from pathlib import Path
 
 SRC = Path(__file__).resolve().parents[1] / "src" / "locoman"
-LAYERS = {"errors": 0, "model": 1, "paper": 2, "control": 3, "sim": 4, "outputs": 5}
-TOP = 6  # bench, cli, the package's __init__
+LAYERS = {"errors": 0, "model": 1, "paper": 2, "control": 3, "sim": 4, "outputs": 5, "sweep": 6}
+TOP = 7  # bench, cli, the package's __init__
 
 
 def _layer(module: str) -> int:

@@ -255,6 +255,50 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_sweep(args: argparse.Namespace) -> int:
+    from locoman.sweep import expand, load_spec, open_client, prepare_dir, run_sweep
+    from locoman.sweep.engine import pending_runs
+    from locoman.sweep.progress import ProgressBar
+
+    runs = expand(load_spec(args.spec))
+    out = Path(args.out)
+    prepare_dir(out, runs, args.force)
+    bar = ProgressBar()
+    if not pending_runs(runs, out):
+        status = run_sweep(runs, out, progress=bar)
+    else:
+        with open_client(args.workers, args.scheduler) as client:
+            status = run_sweep(runs, out, client, size=args.batch_size, progress=bar)
+    print(f"{status.total} runs ({status.resumed} already done, {status.failed} failed) "
+          f"in {out}/runs.parquet")  # fmt: skip
+    return 0
+
+
+def _cmd_sweep_plot(args: argparse.Namespace) -> int:
+    from locoman.sim.options import check_option
+    from locoman.sweep.plot import plot_sweep
+    from locoman.sweep.table import read_table
+
+    where = {}
+    for item in args.where:
+        key, _, text = item.partition("=")
+        where[key] = check_option(key, json.loads(text) if _is_json(text) else text)
+    name = f"{args.metric}_{args.x}" + (f"_{args.y}" if args.y else "")
+    out = Path(args.output or Path(args.dir) / f"{name}.{args.format}")
+    path = plot_sweep(read_table(Path(args.dir)), out, args.metric, args.x, args.y, where,
+                      args.reduce, args.dpi)  # fmt: skip
+    print(f"figure in {path}")
+    return 0
+
+
+def _is_json(text: str) -> bool:
+    try:
+        json.loads(text)
+    except ValueError:
+        return False
+    return True
+
+
 def _add_options(parser: argparse.ArgumentParser, group: str, skip: tuple = ()) -> None:
     from locoman.sim.options import FAULTS, OPTIONS
 
@@ -343,6 +387,30 @@ def build_parser() -> argparse.ArgumentParser:
     _add_options(sim, "all", skip=("arm", "ee"))  # with --robot, above
     _add_output_options(sim)
     sim.set_defaults(func=_cmd_simulate)
+
+    sweep = sub.add_parser("sweep", help="many runs from a TOML SPEC, on a Dask cluster")
+    sweep.add_argument("spec", help="TOML file: [base], [grid], [random], [repeats]")
+    sweep.add_argument("--out", required=True, help="output directory (resumed if a sweep's)")
+    where = sweep.add_mutually_exclusive_group()
+    where.add_argument("--workers", type=int, help="local worker processes (default: cores)")
+    where.add_argument("--scheduler", metavar="ADDRESS", help="an existing Dask scheduler")
+    sweep.add_argument("--batch-size", type=int, help="runs per task (default: ~4 per worker)")
+    sweep.add_argument("--force", action="store_true", help="replace another sweep's results")
+    sweep.set_defaults(func=_cmd_sweep)
+
+    splot = sub.add_parser("sweep-plot", help="a metric of a sweep over one or two axes")
+    splot.add_argument("dir", help="the sweep's output directory")
+    splot.add_argument("--x", required=True, help="option on the x axis")
+    splot.add_argument("--y", help="option on the y axis (heatmap); none: a line plot")
+    splot.add_argument("--metric", required=True, help="metric column, e.g. max_tracking_error_m")
+    splot.add_argument("--reduce", choices=("max", "min", "mean"), default="max",
+                       help="how runs at the same axis values combine")  # fmt: skip
+    splot.add_argument("--where", action="append", default=[], metavar="KEY=VALUE",
+                       help="keep only runs with this option value (repeatable)")  # fmt: skip
+    splot.add_argument("--output", metavar="FILE", help="figure file (default: in DIR)")
+    splot.add_argument("--format", default="png", help="png, svg or pdf (without --output)")
+    splot.add_argument("--dpi", type=int, default=150, help="figure resolution [dots/inch]")
+    splot.set_defaults(func=_cmd_sweep_plot)
 
     bench = sub.add_parser("bench", help="time the control step and a whole scenario")
     bench.add_argument("--json", action="store_true", help="print one JSON object")

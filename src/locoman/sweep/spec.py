@@ -1,0 +1,208 @@
+"""A sweep SPEC (TOML): a base scenario, grid axes, seeded random axes, repeats over seeds.
+
+Keys are the run options of :mod:`locoman.sim.options` (``locoman simulate``'s long option
+names with underscores).  :func:`load_spec` refuses unknown tables and keys and bad values;
+:func:`expand` returns every run with a stable id, each one's Scenario already validated,
+so a sweep fails before any work or not at all for input reasons.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import itertools
+import json
+import sys
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from locoman.errors import LocomanError, ParameterError
+from locoman.model.arms import ARMS
+from locoman.sim.options import BY_NAME, check_option, check_options, scenario_from_options
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:
+    import tomli as tomllib
+
+TABLES = ("base", "grid", "random", "repeats")
+BUILT_IN_PATHS = ("line", "slant", "curve")
+
+
+@dataclass(frozen=True)
+class Run:
+    """One run of a sweep: its id and every option's value."""
+
+    run_id: str
+    options: dict[str, Any]
+
+
+@dataclass(frozen=True)
+class SweepSpec:
+    """A sweep: base options, grid axes (cartesian product), random axes, repeats."""
+
+    base: dict[str, Any] = field(default_factory=dict)
+    grid: dict[str, list] = field(default_factory=dict)
+    random: dict[str, list] = field(default_factory=dict)
+    """Option name -> [low, high]: uniform draws (integers inclusive for integer options)."""
+    random_count: int = 0
+    random_seed: int = 0
+    repeats: int = 1
+    """Runs of each point with ``seed`` = 0 .. repeats-1 (the noise and drops' seed)."""
+    source: str = "spec"
+    """Where the SPEC came from (named in messages)."""
+
+    @property
+    def axes(self) -> list[str]:
+        """Return the names of the options that vary."""
+        return [*self.grid, *self.random, *(["seed"] if self.repeats > 1 else [])]
+
+
+def run_id(options: dict[str, Any]) -> str:
+    """Return the run's stable id: 16 hex digits of the SHA-256 of its canonical options."""
+    canonical = json.dumps(options, sort_keys=True, separators=(",", ":"))
+    return hashlib.sha256(canonical.encode()).hexdigest()[:16]
+
+
+def load_spec(path: str | Path) -> SweepSpec:
+    """Return the :class:`SweepSpec` in TOML file ``path``, checked.
+
+    :raises LocomanError: the file is missing or not TOML, or a table, key or value is
+        unknown or bad (the message names the file, table and key).
+    """
+    path = Path(path)
+    try:
+        data = tomllib.loads(path.read_text())
+    except OSError as error:
+        raise LocomanError(f"cannot read sweep spec '{path}': {error.strerror}") from error
+    except tomllib.TOMLDecodeError as error:
+        raise LocomanError(f"sweep spec '{path}' is not valid TOML: {error}") from error
+    return spec_from_dict(data, str(path))
+
+
+def spec_from_dict(data: dict, source: str = "spec") -> SweepSpec:
+    """Return the :class:`SweepSpec` of a parsed SPEC ``data``, checked (see :func:`load_spec`)."""
+    unknown = [k for k in data if k not in TABLES]
+    if unknown:
+        raise ParameterError(
+            f"sweep spec '{source}': unknown table {unknown[0]!r}; tables are {', '.join(TABLES)}"
+        )
+    base = dict(data.get("base", {}))
+    grid = dict(data.get("grid", {}))
+    random = dict(data.get("random", {}))
+    count, seed = random.pop("count", 0), random.pop("seed", 0)
+    repeats = dict(data.get("repeats", {}))
+    n_repeats = repeats.pop("count", 1)
+    for name, value in (("random.count", count), ("random.seed", seed)):
+        _check_count(source, name, value, 0)
+    _check_count(source, "repeats.count", n_repeats, 1)
+    if repeats:
+        raise ParameterError(f"sweep spec '{source}': [repeats] takes only count")
+    for key, value in base.items():
+        base[key] = check_option(key, value, f"sweep spec '{source}' [base] ")
+    for key, values in grid.items():
+        grid[key] = _check_axis(source, key, values)
+    for key, bounds in random.items():
+        random[key] = _check_range(source, key, bounds)
+    _check_overlaps(source, base, grid, random, n_repeats)
+    return SweepSpec(base, grid, random, count, seed, n_repeats, source)
+
+
+def _check_count(source: str, name: str, value: Any, low: int) -> None:
+    if not (isinstance(value, int) and not isinstance(value, bool) and value >= low):
+        raise ParameterError(
+            f"sweep spec '{source}': {name} must be an integer >= {low}, got {value!r}"
+        )
+
+
+def _check_axis(source: str, key: str, values: Any) -> list:
+    where = f"sweep spec '{source}' [grid] "
+    if key not in BY_NAME:
+        check_option(key, None, where)
+    if not (isinstance(values, list) and values):
+        raise ParameterError(f"{where}{key} must be a non-empty list of values, got {values!r}")
+    return [check_option(key, v, where) for v in values]
+
+
+def _check_range(source: str, key: str, bounds: Any) -> list:
+    where = f"sweep spec '{source}' [random] "
+    if key not in BY_NAME:
+        check_option(key, None, where)
+    option = BY_NAME[key]
+    if option.kind not in (int, float) or option.nargs is not None:
+        raise ParameterError(f"{where}{key} is not a number and cannot be drawn from a range")
+    if not (isinstance(bounds, list) and len(bounds) == 2):
+        raise ParameterError(f"{where}{key} must be a range [low, high], got {bounds!r}")
+    low, high = (check_option(key, b, where) for b in bounds)
+    if not low <= high:
+        raise ParameterError(f"{where}{key} range must have low <= high, got {bounds!r}")
+    return [low, high]
+
+
+def _check_overlaps(source, base, grid, random, repeats) -> None:
+    tables = {"base": base, "grid": grid, "random": random}
+    if repeats > 1:
+        tables["repeats"] = {"seed": None}
+    for (a, ta), (b, tb) in itertools.combinations(tables.items(), 2):
+        both = sorted(set(ta) & set(tb))
+        if both:
+            raise ParameterError(
+                f"sweep spec '{source}': {both[0]!r} is set in both [{a}] and [{b}]; keep one"
+            )
+
+
+def _draws(spec: SweepSpec) -> list[dict[str, Any]]:
+    if not spec.random or spec.random_count == 0:
+        return [{}]
+    rng = np.random.default_rng(spec.random_seed)
+    draws = []
+    for _ in range(spec.random_count):
+        draw = {}
+        for key, (low, high) in spec.random.items():
+            if BY_NAME[key].kind is int:
+                draw[key] = int(rng.integers(low, high, endpoint=True))
+            else:
+                draw[key] = float(rng.uniform(low, high))
+        draws.append(draw)
+    return draws
+
+
+def expand(spec: SweepSpec) -> list[Run]:
+    """Return every run of ``spec`` (grid x random draws x repeats), each Scenario validated.
+
+    :raises LocomanError: a combination of values is invalid (the first is named).
+    """
+    names = list(spec.grid)
+    runs, seen = [], set()
+    for point in itertools.product(*(spec.grid[n] for n in names)):
+        for draw in _draws(spec):
+            for repeat in range(spec.repeats):
+                values = {**spec.base, **dict(zip(names, point, strict=True)), **draw}
+                if spec.repeats > 1:
+                    values["seed"] = repeat
+                options = check_options(values)
+                _check_run(spec.source, options)
+                rid = run_id(options)
+                if rid not in seen:
+                    seen.add(rid)
+                    runs.append(Run(rid, options))
+    return runs
+
+
+def _check_run(source: str, options: dict[str, Any]) -> None:
+    where = f"sweep spec '{source}': "
+    arm, path = options["arm"], options["trajectory"]
+    if arm not in ARMS and not Path(arm).is_file():
+        raise ParameterError(
+            f"{where}arm {arm!r} is neither a named arm ({', '.join(ARMS)}) nor a URDF file"
+        )
+    if path not in BUILT_IN_PATHS and not Path(path).is_file():
+        raise ParameterError(
+            f"{where}trajectory {path!r} is neither {', '.join(BUILT_IN_PATHS)} nor a CSV file"
+        )
+    try:
+        scenario_from_options(options)
+    except LocomanError as error:
+        raise type(error)(f"{where}{error}", parameter=error.parameter) from error

@@ -1,0 +1,71 @@
+"""What a worker does: run a batch of scenarios and return one row per run.
+
+Each worker process keeps the robots it has loaded and their reference points
+(:func:`loaded_robot`), so a sweep pays for loading an arm once per worker, not per run.
+A run that raises is a row with its status and error text; it never stops the batch.
+"""
+
+from __future__ import annotations
+
+import functools
+import json
+import time
+from typing import Any
+
+from locoman.model.reference import ReferencePoint, reference_point
+from locoman.model.robot import MobileManipulator, load_robot
+from locoman.outputs.report import metrics
+from locoman.sim.options import OPTIONS, scenario_from_options
+from locoman.sim.scenario import run
+
+METRICS = (
+    "max_tracking_error_m", "final_tracking_error_m", "tracking_error_after_transient_m",
+    "min_manipulability_ratio", "final_manipulability_ratio", "mean_manipulability_ratio",
+    "heading_max_deg", "heading_final_deg", "min_forward_velocity_mps",
+    "max_constraint_violation", "holonomic_drift_rad", "ee_tracking_error_max_m",
+    "sim_time_s", "qp_failures", "max_limit_violation",
+)  # fmt: skip
+"""The metrics of :func:`locoman.outputs.report.metrics` a sweep row keeps: every scalar
+one that depends on the run only (not the wall time, which is its own column)."""
+
+STATUS_OK, STATUS_FAILED = "ok", "failed"
+
+
+@functools.cache
+def loaded_robot(arm: str, ee: str | None) -> tuple[MobileManipulator, ReferencePoint]:
+    """Return the robot ``arm`` (end effector ``ee``) and its reference point, loaded once
+    per process."""
+    robot = load_robot(arm, ee=ee)
+    return robot, reference_point(robot)
+
+
+def parameter_columns(options: dict[str, Any]) -> dict[str, Any]:
+    """Return the run's options as table columns (list-valued options as JSON text)."""
+    return {
+        o.name: json.dumps(options[o.name]) if o.nargs and options[o.name] is not None
+        else options[o.name]
+        for o in OPTIONS
+    }  # fmt: skip
+
+
+def run_one(run_id: str, options: dict[str, Any]) -> dict[str, Any]:
+    """Return the row of one run: id, parameters, metrics, status, error text, wall time [s]."""
+    row: dict[str, Any] = {"run_id": run_id, **parameter_columns(options)}
+    row.update(dict.fromkeys(METRICS))
+    t0 = time.perf_counter()
+    try:
+        scenario = scenario_from_options(options)
+        robot, reference = loaded_robot(scenario.arm, scenario.ee)
+        values = metrics(run(scenario, robot=robot, reference=reference))
+    except Exception as error:  # one run's failure is its row's, never the sweep's
+        row.update(status=STATUS_FAILED, error=f"{type(error).__name__}: {error}")
+    else:
+        row.update({name: values[name] for name in METRICS})
+        row.update(status=STATUS_OK, error="")
+    row["wall_time_s"] = time.perf_counter() - t0
+    return row
+
+
+def run_batch(batch: list[tuple[str, dict[str, Any]]]) -> list[dict[str, Any]]:
+    """Return the rows of a batch of ``(run_id, options)`` runs, in order."""
+    return [run_one(rid, options) for rid, options in batch]
