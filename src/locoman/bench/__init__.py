@@ -86,6 +86,9 @@ def run_benchmarks(repeats: int = 2000) -> dict:
     results: dict = {"python": platform.python_version(), "machine": platform.machine()}
     results.update(bench_paper_step(repeats))
     results.update(bench_scenario())
+    from .sweep import bench_sweep
+
+    results.update(bench_sweep())
     try:
         from .qp_step import bench_qp_step
     except ImportError:
