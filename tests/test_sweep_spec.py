@@ -163,3 +163,14 @@ def test_figures_reduce_runs_at_the_same_point_and_leave_failed_ones_blank(tmp_p
     assert line.is_file()
     with pytest.raises(LocomanError, match="no column 'nope'"):
         plot_sweep(table, tmp_path / "x.png", "nope", "delay")
+
+
+def test_sweep_plot_draws_from_the_parts_of_an_unfinished_sweep(tmp_path, capsys):
+    from locoman.sweep.table import write_part
+
+    write_part(tmp_path, _rows([(0, 1.0, 0.01, STATUS_OK), (10, 1.0, 0.02, STATUS_OK)]).to_pylist())
+    argv = ["sweep-plot", str(tmp_path), "--x", "delay", "--metric", "max_tracking_error_m"]
+    assert main([*argv, "--where", "omega_n=1.0", "--format", "svg"]) == 0
+    assert (tmp_path / "max_tracking_error_m_delay.svg").stat().st_size > 1000
+    assert main([*argv, "--where", "omega=1"]) == 2
+    assert "unknown option 'omega'" in capsys.readouterr().err
