@@ -89,6 +89,7 @@ def open_client(workers: int | None = None, scheduler: str | None = None) -> Ite
 
     :raises LocomanError: the scheduler cannot be reached, or ``workers`` < 1.
     """
+    import dask
     from dask.distributed import Client, LocalCluster
 
     if scheduler is not None:
@@ -105,10 +106,12 @@ def open_client(workers: int | None = None, scheduler: str | None = None) -> Ite
         workers = os.cpu_count() or 1
     if not (isinstance(workers, int) and workers >= 1):
         raise LocomanError(f"workers must be an integer >= 1, got {workers!r}", parameter="workers")
-    cluster = LocalCluster(
-        n_workers=workers, threads_per_worker=1, processes=True,
-        dashboard_address=None, silence_logs=logging.CRITICAL,
-    )  # fmt: skip
+    # The workers' statistical profiler samples the running task every 10 ms: ~6 % of a run.
+    with dask.config.set({"distributed.worker.profile.enabled": False}):
+        cluster = LocalCluster(
+            n_workers=workers, threads_per_worker=1, processes=True,
+            dashboard_address=None, silence_logs=logging.CRITICAL,
+        )  # fmt: skip
     with cluster, Client(cluster) as client:
         yield client
 

@@ -70,13 +70,19 @@ def _log_axis(values: np.ndarray) -> bool:
     return bool(values.dtype.kind == "f" and values.min() > 0 and values.max() / values.min() > 8)
 
 
-def plot_heatmap(ax, values: dict[tuple, float], x: str, y: str, label: str):
-    """Return the mesh of the heatmap of ``values`` ({(x, y): metric}) drawn on ``ax``."""
+def plot_heatmap(
+    ax, values: dict[tuple, float], x: str, y: str, label: str, limits: tuple | None = None
+):
+    """Return the mesh of the heatmap of ``values`` ({(x, y): metric}) drawn on ``ax``
+    (colour scale over ``limits`` = (low, high), default the values' range)."""
     xs = np.array(sorted({k[0] for k in values}))
     ys = np.array(sorted({k[1] for k in values}))
     z = np.array([[values.get((a, b), np.nan) for a in xs] for b in ys])
     logx, logy = _log_axis(xs), _log_axis(ys)
-    mesh = ax.pcolormesh(_edges(xs, logx), _edges(ys, logy), np.ma.masked_invalid(z))
+    low, high = limits or (None, None)
+    mesh = ax.pcolormesh(
+        _edges(xs, logx), _edges(ys, logy), np.ma.masked_invalid(z), vmin=low, vmax=high
+    )
     ax.set_xscale("log" if logx else "linear")
     ax.set_yscale("log" if logy else "linear")
     ax.set_xlabel(x)
