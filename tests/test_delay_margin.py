@@ -13,7 +13,8 @@ import pytest
 from locoman.control.delay_margin import crossover_frequency, delay_margin, reference_lag
 from locoman.errors import ParameterError
 from locoman.outputs.report import metrics
-from locoman.sim.options import check_options, scenario_from_options
+from locoman.sim.option_table import check_options
+from locoman.sim.options import scenario_from_options
 from locoman.sim.scenario import run
 
 

@@ -12,7 +12,8 @@ import pytest
 
 from locoman.cli import main
 from locoman.errors import LocomanError
-from locoman.sim.options import OPTIONS, check_options, scenario_from_options
+from locoman.sim.option_table import OPTIONS, check_options
+from locoman.sim.options import scenario_from_options
 from locoman.sweep.engine import SweepStatus
 from locoman.sweep.plot import grid_values, plot_sweep
 from locoman.sweep.progress import status_line
@@ -65,7 +66,7 @@ def test_run_ids_depend_on_values_not_on_order_and_agree_across_processes():
     assert run_id(a) == run_id(b)
     assert run_id(a) != run_id({**a, "delay": 6})
     code = (
-        "from locoman.sim.options import check_options; from locoman.sweep.spec import run_id;"
+        "from locoman.sim.option_table import check_options; from locoman.sweep.spec import run_id;"
         "print(run_id(check_options({'delay': 5, 'omega_n': 2})))"
     )
     other = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
@@ -174,3 +175,22 @@ def test_sweep_plot_draws_from_the_parts_of_an_unfinished_sweep(tmp_path, capsys
     assert (tmp_path / "max_tracking_error_m_delay.svg").stat().st_size > 1000
     assert main([*argv, "--where", "omega=1"]) == 2
     assert "unknown option 'omega'" in capsys.readouterr().err
+
+
+def test_simulate_takes_every_option_under_the_same_name_and_default():
+    from locoman.cli import build_parser
+    from locoman.control.qp import TaskWeights
+    from locoman.sim.option_table import BY_NAME, WEIGHTS
+
+    sub = next(a for a in build_parser()._actions if a.dest == "command")
+    actions = {a.option_strings[0]: a for a in sub.choices["simulate"]._actions if a.option_strings}
+    for option in OPTIONS:
+        flag = option.flag
+        assert flag in actions, f"simulate has no {flag}"
+        default = actions[flag].default
+        if actions[flag].dest == "manipulability":  # --no-manipulability stores False
+            default = not default
+        # None on the command line means "the default", which the table gives
+        assert default in (option.default, None), flag
+    assert WEIGHTS == tuple(TaskWeights().as_dict())
+    assert BY_NAME["no_manipulability"].kind is bool

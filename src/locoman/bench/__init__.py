@@ -89,6 +89,9 @@ def run_benchmarks(repeats: int = 2000) -> dict:
     from .sweep import bench_sweep
 
     results.update(bench_sweep())
+    from .mujoco_run import bench_mujoco_scenario
+
+    results.update(bench_mujoco_scenario())
     try:
         from .qp_step import bench_qp_step
     except ImportError:

@@ -1,6 +1,7 @@
 """The paper's platform controller: estimator, outer loop, linearizing law (section 4).
 
-It drives the wheels only; the arm is the operator's (the arm's torques are zero).
+It drives the wheels only; the arm is the operator's: its torques are zero, or in the
+paper's free mode they compensate gravity only (:class:`GravityCompensation`).
 """
 
 from __future__ import annotations
@@ -13,6 +14,7 @@ from locoman.model.robot import MobileManipulator
 
 from .command import Command
 from .estimator import HandEstimator
+from .gravity_compensation import GravityCompensation
 from .measurement import MeasurementFaults
 from .odometry import make_odometry
 from .platform_law import LinearizingLaw
@@ -30,6 +32,7 @@ class PaperController:
     :param period: the control period [s].
     :param link_faults: faults of the measurement link (drops, noise).
     :param dynamics: the platform model of the law (default: :func:`platform_dynamics_for`).
+    :param free_arm: the arm's torques in the free mode (None: zero torques).
     """
 
     name = "paper"
@@ -43,6 +46,7 @@ class PaperController:
         period: float,
         link_faults: MeasurementFaults | None = None,
         dynamics: PlatformDynamics | None = None,
+        free_arm: GravityCompensation | None = None,
     ) -> None:
         self.robot = robot
         self.dynamics = dynamics or platform_dynamics_for(robot)
@@ -52,6 +56,7 @@ class PaperController:
         self._theta = [0.0] * 5
         self._right, self._left = (int(i) for i in self.dynamics.constraints.wheel_v)
         self._arm_zeros = [0.0] * robot.n_arm
+        self.free_arm = free_arm
         self._to_q = self.dynamics.coordinates.to_configuration
         self._law_parts = (self.law.reference.state, self.law.outer_loop.acceleration)
 
@@ -72,8 +77,11 @@ class PaperController:
         output = output_state(q, nu)
         outer = outer_loop(output, y_d, yd_d, ydd_d)
         tau_r, tau_l = self.law.torques(q, nu, output, outer)
+        arm = self._arm_zeros
+        if self.free_arm is not None:
+            arm = self.free_arm.torques(reading.arm_positions, reading.arm_rates).tolist()
         return Command(
-            np.array([tau_r, tau_l, *self._arm_zeros]),
+            np.array([tau_r, tau_l, *arm]),
             {"reference_desired": y_d, "outer": outer, "pose_estimate": pose},
         )
 

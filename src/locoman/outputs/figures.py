@@ -78,8 +78,21 @@ def check_figure_settings(fmt: str, dpi: int) -> None:
         raise ParameterError(
             f"unknown figure format '{fmt}'; choose one of {', '.join(FIGURE_FORMATS)}"
         )
-    if isinstance(dpi, bool) or not isinstance(dpi, int) or dpi <= 0:
-        raise ParameterError(f"figure dpi must be a positive integer, got {dpi!r}")
+    low, high = DPI_RANGE
+    if isinstance(dpi, bool) or not isinstance(dpi, int) or not low <= dpi <= high:
+        raise ParameterError(
+            f"figure dpi must be an integer in [{low}, {high}], got {dpi!r} (a figure at "
+            f"{high} dpi is already {_pixels(high) / 1e6:.0f} megapixels)"
+        )
+
+
+DPI_RANGE = (10, 1200)
+"""Accepted figure resolutions [dots/inch]: beyond 1200 a figure's raster takes gigabytes."""
+
+
+def _pixels(dpi: int) -> float:
+    width, height = _RC["figure.figsize"]
+    return width * height * dpi**2
 
 
 def figure_stem(name: str, scenario: str | None) -> str:
@@ -266,13 +279,18 @@ def paper_figures(
     written = []
     with _style():
         for stem, fig in build_figures(result, scenario, body_size).items():
-            path = out_dir / f"{stem}.{fmt}"
-            try:
-                out_dir.mkdir(parents=True, exist_ok=True)
-                fig.savefig(path, format=fmt, dpi=dpi, metadata=_METADATA[fmt])
-            except OSError as error:
-                raise OutputError(
-                    f"cannot write figure '{path}': {error.strerror or error}"
-                ) from error
-            written.append(path)
+            written.append(save_figure(fig, out_dir / f"{stem}.{fmt}", fmt, dpi))
     return written
+
+
+def save_figure(fig: Figure, path: Path, fmt: str, dpi: int) -> Path:
+    """Return ``path`` after saving ``fig`` there (its folder created), without time stamps.
+
+    :raises OutputError: the file cannot be written.
+    """
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fig.savefig(path, format=fmt, dpi=dpi, metadata=_METADATA[fmt])
+    except OSError as error:
+        raise OutputError(f"cannot write figure '{path}': {error.strerror or error}") from error
+    return path

@@ -15,12 +15,13 @@ from __future__ import annotations
 
 import math
 import numbers
+import os
 from abc import ABC, abstractmethod
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
 import numpy as np
-from scipy.interpolate import CubicSpline
+from scipy.interpolate import PchipInterpolator
 
 from locoman.errors import TrajectoryError
 
@@ -28,7 +29,7 @@ BUILT_IN_PATHS = ("line", "slant", "curve")
 """Names :func:`make_path` resolves without a file."""
 
 _COLUMNS = ("t", "x", "y", "z")
-_MIN_ROWS = 4  # a not-a-knot cubic spline needs four points to be a true cubic
+_MIN_ROWS = 2  # a piecewise cubic Hermite interpolant needs two points
 _PLANE = np.eye(2, 3)  # embeds planar (x, y) offsets in world (x, y, z)
 
 
@@ -243,12 +244,15 @@ def path_targets(
 
 
 class CsvPath(OperatorPath):
-    """A path through samples (t, x, y, z), interpolated by a C2 cubic spline.
+    """A path through samples (t, x, y, z), interpolated by PCHIP, coordinate by coordinate.
 
     Time is measured from the first sample, so ``duration`` is the last time
-    minus the first.  A cubic spline (not PCHIP) is used because the
-    controller differentiates the path twice; a path with corners should be
-    sampled densely there to limit overshoot.
+    minus the first.  The piecewise cubic Hermite interpolant (Fritsch-Carlson)
+    is shape preserving: between two samples each coordinate stays between
+    their values, so the hand never leaves the samples' bounding box and a
+    jump in the data is not turned into an overshoot, as a C2 cubic spline
+    does.  It is C1: the controller's reference acceleration may step at a
+    sample, but stays bounded.
     """
 
     def __init__(self, times: np.ndarray, positions: np.ndarray, *, source: str = "arrays") -> None:
@@ -263,7 +267,7 @@ class CsvPath(OperatorPath):
         self.times = t - t[0]
         self.positions = p
         self.duration = float(self.times[-1])
-        self._spline = CubicSpline(self.times, p, axis=0)
+        self._spline = PchipInterpolator(self.times, p, axis=0)
 
     def _positions(self, times: np.ndarray) -> np.ndarray:
         return self._spline(times)
@@ -283,13 +287,17 @@ class CsvPath(OperatorPath):
         problem is reported with the file and the line.
         """
         file = Path(path)
-        if not file.is_file():
+        try:
+            is_file = file.is_file()
+        except OSError as exc:  # e.g. a name longer than the file system allows
+            raise TrajectoryError(f"operator path file {str(file)[:80]!r}: {exc.strerror}") from exc
+        if not is_file:
             raise TrajectoryError(
                 f"operator path file {str(file)!r} does not exist or is not a file; "
                 f"give a CSV file with columns t,x,y[,z] or one of {', '.join(BUILT_IN_PATHS)}"
             )
         try:
-            text = file.read_text(encoding="utf-8")
+            text = file.read_text(encoding="utf-8-sig")  # a byte order mark is not data
         except (OSError, UnicodeDecodeError) as exc:
             raise TrajectoryError(f"{file}: cannot read the file: {exc}") from exc
         rows, lines = _parse_rows(text, str(file))
@@ -344,10 +352,10 @@ def _is_number(field: str) -> bool:
 
 
 def _check_samples(t: np.ndarray, p: np.ndarray, source: str, labels: Sequence[str]) -> None:
-    """Raise TrajectoryError unless there are >= 4 finite samples with increasing times."""
+    """Raise TrajectoryError unless there are >= 2 finite samples with increasing times."""
     if t.size < _MIN_ROWS:
         raise TrajectoryError(
-            f"{source}: too few rows: got {t.size}, need >= {_MIN_ROWS} for a cubic spline"
+            f"{source}: too few rows: got {t.size}, need >= {_MIN_ROWS} to make a path"
         )
     bad = ~np.isfinite(np.column_stack([t, p]))
     if bad.any():
@@ -383,7 +391,7 @@ def make_path(
     builders = {"line": line_path, "slant": slant_path, "curve": curve_path}
     if name in builders:
         return builders[name](p0, speed, duration)
-    if not (name.lower().endswith(".csv") or Path(name).exists()):
+    if not (name.lower().endswith(".csv") or os.path.exists(name)):
         raise TrajectoryError(
             f"unknown path {name!r}: valid names are "
             f"{', '.join(repr(n) for n in BUILT_IN_PATHS)}, or the name of a .csv file"

@@ -27,8 +27,9 @@ def finish(parts, summary_only: bool, progress) -> SimulationResult | RunSummary
     def derive(raw):
         return loop.diagnostics.derive(raw, loop.plant)
 
+    passive = getattr(loop.plant, "passive_arm", False)
     recorder = (
-        _LimitedSummary(loop.steps, derive, robot, effort, speed_limit)
+        _LimitedSummary(loop.steps, derive, robot, effort, speed_limit, passive)
         if summary_only
         else ArrayRecorder(loop.steps, derive)
     )
@@ -49,9 +50,10 @@ def finish(parts, summary_only: bool, progress) -> SimulationResult | RunSummary
     info["qp_failure_times"] = time[failed].tolist()
     info["max_constraint_residual"] = float(series["constraint_residual"].max())
     torques = np.column_stack([series["torques"], series["arm_torques"]])
+    rates = 0.0 * series["arm_rates"] if passive else None
     info["max_limit_violation"] = limit_excess(
-        robot, series["arm"], series["arm_rates"], series["wheel_rates"], torques, effort,
-        speed_limit,
+        robot, series["arm"], series["arm_rates"] if rates is None else rates,
+        series["wheel_rates"], torques, effort, speed_limit,
     )  # fmt: skip
     return SimulationResult(
         time=time,
@@ -90,16 +92,18 @@ def _faults(log, qp_failures: int, period: float) -> dict:
 class _LimitedSummary(SummaryRecorder):
     """The summary recorder, also folding the largest excess over any limit."""
 
-    def __init__(self, steps: int, derive, robot, effort, speed_limit) -> None:
+    def __init__(self, steps: int, derive, robot, effort, speed_limit, passive: bool) -> None:
         super().__init__(steps, derive)
         self.robot, self.effort, self.speed_limit = robot, effort, speed_limit
+        self.passive = passive
         self.worst_limit = 0.0
 
     def fold(self, k: int, sample: dict) -> None:
         super().fold(k, sample)
         torques = np.concatenate([sample["torques"], sample["arm_torques"]])
+        rates = 0.0 * sample["arm_rates"] if self.passive else sample["arm_rates"]
         excess = limit_excess(
-            self.robot, sample["arm"], sample["arm_rates"], sample["wheel_rates"], torques,
-            self.effort, self.speed_limit,
+            self.robot, sample["arm"], rates, sample["wheel_rates"], torques, self.effort,
+            self.speed_limit,
         )  # fmt: skip
         self.worst_limit = max(self.worst_limit, excess)

@@ -20,7 +20,8 @@ import numpy as np
 
 from locoman.errors import LocomanError, ParameterError
 from locoman.model.arms import ARMS
-from locoman.sim.options import BY_NAME, check_option, check_options, scenario_from_options
+from locoman.sim.option_table import BY_NAME, check_option, check_options
+from locoman.sim.options import scenario_from_options
 
 if sys.version_info >= (3, 11):
     import tomllib

@@ -18,7 +18,7 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 from locoman.errors import OutputError
-from locoman.sim.options import OPTIONS
+from locoman.sim.option_table import OPTIONS
 
 from .worker import METRICS
 

@@ -15,7 +15,8 @@ from typing import Any
 from locoman.model.reference import ReferencePoint, reference_point
 from locoman.model.robot import MobileManipulator, load_robot
 from locoman.outputs.report import metrics
-from locoman.sim.options import OPTIONS, scenario_from_options
+from locoman.sim.option_table import OPTIONS
+from locoman.sim.options import scenario_from_options
 from locoman.sim.scenario import run
 
 METRICS = (

@@ -1,0 +1,242 @@
+"""The run commands, ``reproduce`` and ``simulate``: check, lock, simulate, write, report.
+
+Everything a run could be refused for is checked before the simulation
+starts: the options (:mod:`locoman.cli_checks`), the settings, every output
+path (checked while holding its lock, :mod:`locoman.outputs.locks`), the robot
+and the path (reach and speed, :mod:`locoman.sim.feasibility`).  Results are
+written all or nothing (:mod:`locoman.outputs.run_dir`); a run that completed
+but is flagged (:mod:`locoman.outputs.flags`) exits with status 3.
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import os
+import sys
+from pathlib import Path
+
+from locoman.terminal import EXIT_FLAGGED, EXIT_OK, Progress, say
+
+SCENARIOS = ("line", "slant", "curve")
+
+
+def _load_robot(args: argparse.Namespace, arm: str):
+    """Return the robot the command line names (own base with --robot, else ``arm``); print
+    what loading noticed."""
+    from locoman.errors import ParameterError
+    from locoman.model.arms import is_description_path
+    from locoman.model.packages import parse_package_dirs
+    from locoman.model.robot import load_robot
+
+    dirs = parse_package_dirs(getattr(args, "package_dir", None))
+    name = getattr(args, "robot", None)
+    if name is None:
+        robot = load_robot(arm, ee=getattr(args, "ee", None), package_dirs=dirs)
+    elif not is_description_path(name):
+        from locoman.model.robots import load_named_robot
+
+        robot = load_named_robot(name, args.ee, args.lock, dirs)
+    elif args.wheels is None:
+        raise ParameterError(f"--robot {name} needs its driving wheels: --wheels RIGHT LEFT")
+    else:
+        from locoman.model.robot_urdf import load_robot_urdf
+
+        robot = load_robot_urdf(name, tuple(args.wheels), args.ee, args.lock, dirs)
+    if name is not None and args.wheel_torque_limit is None and robot.wheel_effort_limit:
+        args.wheel_torque_limit = robot.wheel_effort_limit
+        print(f"note: wheel torques saturate at the description's effort limit "
+              f"{args.wheel_torque_limit:g} N m (--wheel-torque-limit to change)")  # fmt: skip
+    for note in robot.notes:
+        print(note)
+    return robot
+
+
+def scenario_from_args(args: argparse.Namespace, arm: str, trajectory: str):
+    """Return the :class:`~locoman.sim.scenario.Scenario` the command line asks for (validated).
+
+    Options the command line leaves unset (None) take the defaults of
+    :data:`locoman.sim.option_table.OPTIONS`, as a sweep SPEC's do.
+    """
+    from locoman.sim.option_table import BY_NAME
+    from locoman.sim.options import scenario_from_options
+
+    values = {k: v for k, v in vars(args).items() if k in BY_NAME and v is not None}
+    values["no_manipulability"] = not getattr(args, "manipulability", True)
+    return scenario_from_options({**values, "arm": arm, "trajectory": trajectory})
+
+
+def _run_duration(trajectory: str, duration: float | None) -> float:
+    """Return the run's length [s]: ``duration``, else the CSV path's own, else 20 s."""
+    if duration is not None:
+        return duration
+    if trajectory in SCENARIOS:
+        return 20.0
+    from locoman.sim.paths import make_path
+
+    return make_path(trajectory, (0.0, 0.0, 0.0)).duration
+
+
+def _check_run(args: argparse.Namespace, arm: str, trajectory: str):
+    """Return the validated scenario of a run once every option proved useful and feasible."""
+    from locoman.cli_checks import check_run_options
+    from locoman.outputs.figures import check_figure_settings
+
+    scenario = scenario_from_args(args, arm, trajectory)
+    qp = scenario.controller.kind == "qp"
+    if qp:
+        from locoman.control.qp.solvers import check_solver
+
+        check_solver(scenario.controller.qp.solver)
+    duration = _run_duration(trajectory, getattr(args, "duration", None))
+    check_run_options(args, duration, scenario.loop.period, qp)
+    check_figure_settings(args.format, args.dpi)
+    return scenario
+
+
+@contextlib.contextmanager
+def _locked_outputs(args: argparse.Namespace, out: Path, htmls: list[Path], inputs: list[str]):
+    """Hold the locks of every output path, checked under the lock, for the block."""
+    from locoman.outputs.locks import OutputLock
+    from locoman.outputs.output_checks import check_distinct, check_output_dir, check_output_file
+
+    with contextlib.ExitStack() as stack:
+        for target in (out, *htmls):
+            stack.enter_context(OutputLock(target))
+        check_output_dir(out, args.force, inputs)
+        for html in htmls:
+            check_output_file(html, args.force)
+        check_distinct(out, htmls)
+        yield
+
+
+def _path(scenario, robot, ref):
+    """Return the operator's path of a run, refused if the arm cannot follow it (the hand
+    jump, a fault, is added by the scenario)."""
+    import numpy as np
+
+    from locoman.model.reference import arm_configuration
+    from locoman.model.workspace import workspace
+    from locoman.sim.feasibility import check_jump, check_path
+    from locoman.sim.paths import make_path
+    from locoman.sim.scenario import start_of_path
+
+    frame = robot.ee_frame_id if scenario.tip_frame == "ee" else robot.guided_frame_id
+    start = start_of_path(robot, ref, scenario.tip_frame)
+    duration = scenario.duration
+    path = make_path(scenario.trajectory, start, scenario.speed, duration or 20.0)
+    space = workspace(robot, frame, arm_configuration(robot, ref.arm_configuration))
+    check_path(path, space, duration or path.duration, scenario.loop.period)
+    if scenario.faults.hand_jump is not None:
+        check_jump(np.array([*scenario.faults.hand_jump[1:], 0.0]), space)
+    return path
+
+
+def _simulate(scenario, robot, label: str):
+    """Return (result, flags) of one run: validated, simulated, its metrics checked."""
+    from locoman.model.reference import reference_point
+    from locoman.outputs.flags import run_flags
+    from locoman.outputs.report import metrics
+    from locoman.sim.scenario import build, run
+
+    ref = reference_point(robot)
+    parts = build(scenario, robot=robot, reference=ref, path=_path(scenario, robot, ref))
+    result = run(parts, progress=Progress(label))
+    return result, run_flags(metrics(result))
+
+
+def _write_html(args: argparse.Namespace, result, robot, html: Path | None) -> None:
+    if html is not None:
+        from locoman.outputs.visualize import write_html
+
+        write_html(result, robot, html, meshes=args.html_meshes or "visual", force=args.force)
+
+
+def _report(args, rows: dict, flags: dict[str, list[str]], where: str) -> int:
+    """Print the summary tables and the flags; return the exit status (3 if any flag)."""
+    from locoman.outputs.physics_report import PHYSICS_TABLE
+    from locoman.outputs.report import summary_table
+
+    print(summary_table(rows))
+    if args.plant == "mujoco" or args.operator == "pull" or args.odometry == "encoders":
+        print(summary_table(rows, PHYSICS_TABLE))
+    print(f"results in {where}")
+    sys.stdout.flush()
+    for name, sentences in flags.items():
+        for sentence in sentences:
+            say(f"warning: {name}: {sentence}")
+    if any(flags.values()):
+        say("warning: the run is flagged (exit status 3); its results are written, and "
+            "metrics.json lists the flags")  # fmt: skip
+        return EXIT_FLAGGED
+    return EXIT_OK
+
+
+def _html_for(html: Path | None, name: str, several: bool) -> Path | None:
+    if html is None or not several:
+        return html
+    return html.with_name(f"{html.stem}_{name}{html.suffix or '.html'}")
+
+
+def reproduce(args: argparse.Namespace) -> int:
+    """Run ``locoman reproduce``: all scenarios written as one unit; return the exit status."""
+    from locoman.outputs.report import metrics
+    from locoman.outputs.run_dir import write_scenarios
+
+    names = SCENARIOS if args.scenario == "all" else (args.scenario,)
+    out = Path(args.out)
+    scenarios = {name: _check_run(args, "planar2", name) for name in names}
+    html = Path(args.html) if args.html else None
+    htmls = {name: _html_for(html, name, len(names) > 1) for name in names}
+    inputs = [p for p in [args.robot] if p and os.path.exists(p)]
+    with _locked_outputs(args, out, [h for h in htmls.values() if h], inputs):
+        robot = _load_robot(args, "planar2")  # it may set the wheels' torque limit
+        scenarios = {name: scenario_from_args(args, "planar2", name) for name in names}
+        runs = {name: _simulate(scenarios[name], robot, name) for name in names}
+        write_scenarios(
+            {name: result for name, (result, _) in runs.items()},
+            out,
+            force=args.force,
+            figure_format=args.format,
+            dpi=args.dpi,
+            extras={name: {"flags": flags} for name, (_, flags) in runs.items()},
+        )
+        for name, (result, _) in runs.items():
+            _write_html(args, result, robot, htmls[name])
+    rows = {name: metrics(result) for name, (result, _) in runs.items()}
+    flags = {name: flags for name, (_, flags) in runs.items()}
+    return _report(args, rows, flags, f"{out}/<scenario>/ (metrics.json, timeseries.csv, figures)")
+
+
+def simulate(args: argparse.Namespace) -> int:
+    """Run ``locoman simulate``; return the exit status (0, or 3 if the run is flagged)."""
+    from locoman.outputs.report import metrics
+    from locoman.outputs.run_dir import write_outputs
+
+    csv = args.trajectory not in SCENARIOS
+    name = Path(args.trajectory).name if csv else args.trajectory
+    if args.robot is not None and args.arm is not None:
+        from locoman.errors import ParameterError
+
+        raise ParameterError("give either --arm (mounted on the LABMATE) or --robot, not both")
+    arm = args.arm or "planar2"
+    scenario = _check_run(args, arm, args.trajectory)
+    out, html = Path(args.out), Path(args.html) if args.html else None
+    candidates = ([args.trajectory] if csv else []) + [arm, args.robot]
+    inputs = [p for p in candidates if p and os.path.exists(p)]
+    with _locked_outputs(args, out, [html] if html else [], inputs):
+        robot = _load_robot(args, arm)  # it may set the wheels' torque limit
+        scenario = scenario_from_args(args, arm, args.trajectory)
+        result, flags = _simulate(scenario, robot, name)
+        write_outputs(
+            result,
+            out,
+            force=args.force,
+            name="" if csv else name,
+            figure_format=args.format,
+            dpi=args.dpi,
+            inputs=inputs,
+            extra={"flags": flags},
+        )
+        _write_html(args, result, robot, html)
+    return _report(args, {name: metrics(result)}, {name: flags}, f"{args.out}/")
