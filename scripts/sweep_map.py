@@ -1,12 +1,15 @@
-"""Draw the delay/gain map of docs/sweeps.md from a finished sweep of delay_gain_map.toml.
+"""Draw the maps of docs/sweeps.md from finished sweeps of the SPECs in docs/sweeps/.
 
     locoman sweep docs/sweeps/delay_gain_map.toml --out out/sweeps/delay_gain --workers 2
-    python scripts/sweep_map.py out/sweeps/delay_gain docs/sweeps
+    python scripts/sweep_map.py delay out/sweeps/delay_gain docs/sweeps
+    locoman sweep docs/sweeps/friction_speed_map.toml --out out/sweeps/friction_speed
+    python scripts/sweep_map.py friction out/sweeps/friction_speed docs/sweeps
 
-Writes delay_gain_map.png (max tracking error and min w/w_max over delay x omega_n, one
-column per zeta, the worst of the three paths, with the delay margin a feedback delay
-would have) and delay_lag.png (the error after the transient against speed x delay),
-and prints the numbers the doc quotes.
+``delay`` writes delay_gain_map.png (max tracking error and min w/w_max over delay x
+omega_n, one column per zeta, the worst of the three paths, with the delay margin a feedback
+delay would have) and delay_lag.png (the error after the transient against speed x delay);
+``friction`` writes friction_speed_map.png (the MuJoCo plant's max tracking error and wheel
+slip over friction x speed).  Both print the numbers the doc quotes.
 """
 
 from __future__ import annotations
@@ -82,12 +85,39 @@ def draw_lag(table, out: Path) -> float:
     return worst
 
 
-def main(sweep_dir: str, out_dir: str) -> None:
+FRICTION_MAPS = (("max_tracking_error_m", "log10 max |P_r - hand| [m]"),
+                 ("wheel_slip_longitudinal_max_mps", "log10 max wheel slip [m/s]"))  # fmt: skip
+
+
+def draw_friction(table, out: Path) -> None:
+    fig, axes = plt.subplots(1, 2, figsize=(12, 4.6))
+    for ax, (metric, label) in zip(axes, FRICTION_MAPS, strict=True):
+        values = grid_values(table, metric, ["friction", "speed"])
+        logs = {k: np.log10(max(v, 1e-6)) for k, v in values.items()}
+        plot_heatmap(ax, logs, "friction mu", "speed [m/s]", label)
+        ax.set_xticks(sorted({k[0] for k in values}), minor=False)
+        ax.xaxis.set_minor_formatter(NullFormatter())
+        ax.set_xticklabels([f"{m:g}" for m in sorted({k[0] for k in values})])
+    fig.suptitle("MuJoCo plant, planar2, operator pulling along the curve, |tau| <= 10 N m")
+    fig.tight_layout()
+    fig.savefig(out / "friction_speed_map.png", dpi=110)
+    plt.close(fig)
+    rows = table.to_pylist()
+    for speed in sorted({r["speed"] for r in rows}):
+        broken = sorted(r["friction"] for r in rows if r["speed"] == speed and (
+            r["status"] != "ok" or r["max_tracking_error_m"] >= 0.1))  # fmt: skip
+        print(f"speed {speed:g} m/s: max error >= 0.1 m (or failed) at mu = {broken}")
+
+
+def main(kind: str, sweep_dir: str, out_dir: str) -> None:
     table = read_table(Path(sweep_dir))
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     status = table.column("status").to_pylist()
     print(f"runs: {len(status)}, failed: {status.count('failed')}")
+    if kind == "friction":
+        draw_friction(table, out)
+        return
     draw_map(table, out)
     lag = draw_lag(table, out)
     print(f"largest |measured - speed x delay| after 5 s, omega_n >= {SETTLED}: {lag:.2e} m")
@@ -100,4 +130,4 @@ def main(sweep_dir: str, out_dir: str) -> None:
 
 
 if __name__ == "__main__":
-    main(*sys.argv[1:3])
+    main(*sys.argv[1:4])

@@ -25,9 +25,12 @@ METRICS = (
     "heading_max_deg", "heading_final_deg", "min_forward_velocity_mps",
     "max_constraint_violation", "holonomic_drift_rad", "ee_tracking_error_max_m",
     "sim_time_s", "qp_failures", "max_limit_violation",
+    "operator_force_max_n", "operator_force_rms_n", "wheel_slip_longitudinal_max_mps",
+    "wheel_slip_lateral_max_mps", "odometry_error_final_m", "odometry_heading_error_final_deg",
 )  # fmt: skip
 """The metrics of :func:`locoman.outputs.report.metrics` a sweep row keeps: every scalar
-one that depends on the run only (not the wall time, which is its own column)."""
+one that depends on the run only (not the wall time, which is its own column); a metric a
+run does not report (the physics ones off the MuJoCo plant) is missing."""
 
 STATUS_OK, STATUS_FAILED = "ok", "failed"
 
@@ -61,7 +64,7 @@ def run_one(run_id: str, options: dict[str, Any]) -> dict[str, Any]:
     except Exception as error:  # one run's failure is its row's, never the sweep's
         row.update(status=STATUS_FAILED, error=f"{type(error).__name__}: {error}")
     else:
-        row.update({name: values[name] for name in METRICS})
+        row.update({name: values.get(name) for name in METRICS})
         row.update(status=STATUS_OK, error="")
     row["wall_time_s"] = time.perf_counter() - t0
     return row
