@@ -29,6 +29,14 @@ _LWA = pin.LOCAL_WORLD_ALIGNED
 REFERENCE_FRAME = "qp_reference_point"
 
 
+def as_index(indices: np.ndarray) -> slice | np.ndarray:
+    """Return ``indices`` as a slice when they are contiguous (a view, not a gather), else as is."""
+    indices = np.asarray(indices, dtype=int)
+    if len(indices) and np.all(np.diff(indices) == 1):
+        return slice(int(indices[0]), int(indices[-1]) + 1)
+    return indices
+
+
 class WholeBodyState:
     """Model, data and the per-instant terms of a mobile manipulator's constrained dynamics.
 
@@ -79,16 +87,17 @@ class WholeBodyState:
         self._arm_q = [(s.start, s.stop - s.start) for s in robot.arm_q]
         scalar = all(n == 1 for _, n in self._arm_q)
         self._arm_q_index = np.array([i for i, _ in self._arm_q]) if scalar else None
+        # Views into the data's own memory, which Pinocchio's algorithms overwrite in place
+        # (checked in test_qp_in_place.py): read without a binding call per step.
+        self._origins: dict[int, np.ndarray] = {}
+        self._mass, self._bias = self.data.M, self.data.nle
         self.q = pin.neutral(model)
         self.v = np.zeros(self.nv)
         self.update(self.q, self.v)
 
     def columns_of(self, v_indices: np.ndarray) -> slice | np.ndarray:
         """Return the entries of nu for actuated velocity indices: a slice if contiguous."""
-        columns = self.x_index[np.asarray(v_indices, dtype=int)]
-        if len(columns) and np.all(np.diff(columns) == 1):
-            return slice(int(columns[0]), int(columns[-1]) + 1)
-        return columns
+        return as_index(self.x_index[np.asarray(v_indices, dtype=int)])
 
     def update(self, q: np.ndarray, v: np.ndarray) -> None:
         """Recompute the kinematics and dynamics at (q, v); ``v`` must satisfy A v = 0."""
@@ -98,8 +107,8 @@ class WholeBodyState:
         self.q, self.v = q, v
         self._hessians_ready = False
         # ndarray.dot: for these small matrices it costs half of the @ operator's dispatch
-        self.reduced_mass = self.St.dot(data.M).dot(self.S)
-        self.reduced_bias = self.St.dot(data.nle)
+        self.reduced_mass = self.St.dot(self._mass).dot(self.S)
+        self.reduced_bias = self.St.dot(self._bias)
         self._arm_positions: np.ndarray | None = None
 
     @property
@@ -130,7 +139,10 @@ class WholeBodyState:
 
     def frame_position(self, frame_id: int) -> np.ndarray:
         """Return the frame's origin in the world [m]."""
-        return self.data.oMf[frame_id].translation
+        origin = self._origins.get(frame_id)
+        if origin is None:
+            origin = self._origins[frame_id] = self.data.oMf[frame_id].translation
+        return origin
 
     def frame_jacobian(self, frame_id: int) -> np.ndarray:
         """Return the frame's 6 x nv Jacobian (linear; angular), LOCAL_WORLD_ALIGNED."""
