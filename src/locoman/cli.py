@@ -19,6 +19,7 @@ from locoman import cli_runs
 from locoman.cli_push import add_push_parser
 from locoman.errors import LocomanError, OutputExistsError
 from locoman.signals import signals_held
+from locoman.sim.option_table import BY_NAME, WEIGHT_OPTIONS
 from locoman.terminal import (
     EXIT_BAD_INPUT,
     EXIT_BROKEN_PIPE,
@@ -140,6 +141,64 @@ def _cmd_bench(args: argparse.Namespace) -> int:
         for key, value in results.items():
             print(f"{key:32s} {value:.6g}" if isinstance(value, float) else f"{key:32s} {value}")
     return 0
+
+
+def _cmd_sweep(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from locoman.sweep import expand, load_spec, open_client, prepare_dir, run_sweep
+    from locoman.sweep.engine import pending_runs
+    from locoman.sweep.progress import ProgressBar
+
+    runs = expand(load_spec(args.spec))
+    out = Path(args.out)
+    prepare_dir(out, runs, args.force)
+    bar = ProgressBar()
+    if not pending_runs(runs, out):
+        status = run_sweep(runs, out, progress=bar)
+    else:
+        with open_client(args.workers, args.scheduler) as client:
+            status = run_sweep(runs, out, client, size=args.batch_size, progress=bar)
+    print(f"{status.total} runs ({status.resumed} already done, {status.failed} failed) "
+          f"in {out}/runs.parquet")  # fmt: skip
+    return 0
+
+
+def _cmd_sweep_plot(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from locoman.sim.option_table import check_option
+    from locoman.sweep.plot import plot_sweep
+    from locoman.sweep.table import read_table
+
+    where = {}
+    for item in args.where:
+        key, _, text = item.partition("=")
+        where[key] = check_option(key, json.loads(text) if _is_json(text) else text)
+    name = f"{args.metric}_{args.x}" + (f"_{args.y}" if args.y else "")
+    out = Path(args.output or Path(args.dir) / f"{name}.{args.format}")
+    path = plot_sweep(read_table(Path(args.dir)), out, args.metric, args.x, args.y, where,
+                      args.reduce, args.dpi)  # fmt: skip
+    print(f"figure in {path}")
+    return 0
+
+
+def _is_json(text: str) -> bool:
+    try:
+        json.loads(text)
+    except ValueError:
+        return False
+    return True
+
+
+def _add_table_options(parser: argparse.ArgumentParser, names: tuple[str, ...]) -> None:
+    """Add the options ``names`` of :data:`locoman.sim.options.OPTIONS` as they are declared."""
+
+    for option in (BY_NAME[name] for name in names):
+        parser.add_argument(
+            option.flag, type=option.kind, default=option.default, help=option.help,
+            choices=option.choices, nargs=option.nargs, metavar=option.metavar,
+        )  # fmt: skip
 
 
 def _add_physics_options(parser: argparse.ArgumentParser) -> None:
@@ -300,9 +359,34 @@ def build_parser() -> argparse.ArgumentParser:
         help="switch the QP's manipulability task off",
     )  # fmt: skip
     _add_run_options(sim)
+    _add_table_options(sim, ("speed", *WEIGHT_OPTIONS))
     sim.set_defaults(func=cli_runs.simulate)
 
     add_push_parser(sub)
+
+    sweep = sub.add_parser("sweep", help="many runs from a TOML SPEC, on a Dask cluster")
+    sweep.add_argument("spec", help="TOML file: [base], [grid], [random], [repeats]")
+    sweep.add_argument("--out", required=True, help="output directory (resumed if a sweep's)")
+    where = sweep.add_mutually_exclusive_group()
+    where.add_argument("--workers", type=int, help="local worker processes (default: cores)")
+    where.add_argument("--scheduler", metavar="ADDRESS", help="an existing Dask scheduler")
+    sweep.add_argument("--batch-size", type=int, help="runs per task (default: ~4 per worker)")
+    sweep.add_argument("--force", action="store_true", help="replace another sweep's results")
+    sweep.set_defaults(func=_cmd_sweep)
+
+    splot = sub.add_parser("sweep-plot", help="a metric of a sweep over one or two axes")
+    splot.add_argument("dir", help="the sweep's output directory")
+    splot.add_argument("--x", required=True, help="option on the x axis")
+    splot.add_argument("--y", help="option on the y axis (heatmap); none: a line plot")
+    splot.add_argument("--metric", required=True, help="metric column, e.g. max_tracking_error_m")
+    splot.add_argument("--reduce", choices=("max", "min", "mean"), default="max",
+                       help="how runs at the same axis values combine")  # fmt: skip
+    splot.add_argument("--where", action="append", default=[], metavar="KEY=VALUE",
+                       help="keep only runs with this option value (repeatable)")  # fmt: skip
+    splot.add_argument("--output", metavar="FILE", help="figure file (default: in DIR)")
+    splot.add_argument("--format", default="png", help="png, svg or pdf (without --output)")
+    splot.add_argument("--dpi", type=int, default=150, help="figure resolution [dots/inch]")
+    splot.set_defaults(func=_cmd_sweep_plot)
 
     bench = sub.add_parser("bench", help="time the control step and a whole scenario")
     bench.add_argument("--json", action="store_true", help="print one JSON object")
@@ -355,6 +439,8 @@ _MODULES = {
     "reproduce": _RUN_MODULES,
     "simulate": _RUN_MODULES,
     "bench": ("locoman.bench",),
+    "sweep": ("locoman.sweep",),
+    "sweep-plot": ("locoman.sweep.plot",),
 }
 """What each command imports: numpy, scipy, pinocchio, matplotlib and the modules on them."""
 

@@ -53,56 +53,17 @@ def _load_robot(args: argparse.Namespace, arm: str):
 
 
 def scenario_from_args(args: argparse.Namespace, arm: str, trajectory: str):
-    """Return the :class:`~locoman.sim.scenario.Scenario` the command line asks for (validated)."""
-    from locoman.control.measurement import MeasurementFaults
-    from locoman.control.platform_law import Gains
-    from locoman.control.qp import QpSettings, TaskWeights
-    from locoman.control.settings import ControllerSettings, EstimatorSettings
-    from locoman.control.smoothing import SmoothingSettings
-    from locoman.sim.faults import PlatformFaults
-    from locoman.sim.mujoco_model import ContactSettings
-    from locoman.sim.operator_spring import OperatorSpring
-    from locoman.sim.scenario import FaultSettings, PlantSettings, Scenario
+    """Return the :class:`~locoman.sim.scenario.Scenario` the command line asks for (validated).
 
-    kind = getattr(args, "controller", "paper")
-    qp = QpSettings(
-        solver=getattr(args, "solver", None) or "daqp",
-        weights=TaskWeights() if getattr(args, "manipulability", True) else TaskWeights(
-            manipulability=0.0
-        ),
-        wheel_torque_limit=args.wheel_torque_limit if kind == "qp" else None,
-    )  # fmt: skip
-    return Scenario(
-        arm=arm,
-        ee=getattr(args, "ee", None),
-        trajectory=trajectory,
-        duration=getattr(args, "duration", None),
-        estimator=EstimatorSettings(
-            delay=args.delay,
-            smoothing=SmoothingSettings(window=args.window, degree=args.degree),
-            odometry=args.odometry,
-        ),
-        controller=ControllerSettings(kind=kind, gains=Gains(args.omega_n, args.zeta), qp=qp),
-        plant=PlantSettings(
-            kind=args.plant or ("full" if kind == "qp" or args.operator == "pull" else "reduced"),
-            mass_scale=args.mass_scale,
-            operator=args.operator,
-            spring=OperatorSpring(args.operator_stiffness, args.operator_damping),
-            arm_damping=args.arm_damping,
-            contact=ContactSettings(friction=args.friction, timestep=args.physics_step),
-            platform_held=args.platform_held,
-        ),
-        faults=FaultSettings(
-            link=MeasurementFaults(
-                noise_std=args.noise, drop_probability=args.drop, seed=args.seed or 0
-            ),
-            platform=PlatformFaults(
-                wheel_torque_limit=args.wheel_torque_limit if kind == "paper" else None,
-                stale_odometry=tuple(args.stale_odometry) if args.stale_odometry else None,
-            ),
-            hand_jump=tuple(args.hand_jump) if args.hand_jump else None,
-        ),
-    )
+    Options the command line leaves unset (None) take the defaults of
+    :data:`locoman.sim.option_table.OPTIONS`, as a sweep SPEC's do.
+    """
+    from locoman.sim.option_table import BY_NAME
+    from locoman.sim.options import scenario_from_options
+
+    values = {k: v for k, v in vars(args).items() if k in BY_NAME and v is not None}
+    values["no_manipulability"] = not getattr(args, "manipulability", True)
+    return scenario_from_options({**values, "arm": arm, "trajectory": trajectory})
 
 
 def _run_duration(trajectory: str, duration: float | None) -> float:
