@@ -47,19 +47,22 @@ class HandEstimator:
         self._pose_and_arm = [0, 1, 2, *robot.arm_v.tolist()]
         self._to_q = robot.coordinates.to_configuration
         self.hand_estimate = np.zeros(2)
+        self._smoothing = settings.smoothing_enabled
+        self._fk = (pin.framesForwardKinematics, self.model, self.data, self.data.oMf)
 
     def update(
         self, t: float, pose: np.ndarray, arm: np.ndarray, operator: OperatorAction
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Return (y_d, dy_d/dt, d2y_d/dt2) [m, m/s, m/s^2] after the readings at ``t``."""
-        delivered = self.link.sample(t, np.concatenate([pose, arm]))
+        delivered = self.link.sample(t, np.concatenate((pose, arm)))
         if delivered is not None:
             measured = self.measured
             for i, value in zip(self._pose_and_arm, delivered.tolist(), strict=True):
                 measured[i] = value
-            pin.framesForwardKinematics(self.model, self.data, self._to_q(measured))
-            self.hand_estimate = self.data.oMf[self.frame_id].translation[:2].copy()
-        if not self.settings.smoothing_enabled:
+            forward, model, data, placements = self._fk
+            forward(model, data, self._to_q(measured))
+            self.hand_estimate = placements[self.frame_id].translation[:2].copy()
+        if not self._smoothing:
             p, v, a = operator.targets()
             return p[:2], v[:2], a[:2]
         self.fit.push(self.hand_estimate)
