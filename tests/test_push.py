@@ -218,7 +218,7 @@ def test_a_plant_without_a_wrist_sensor_reads_no_wrench():
 
 
 def test_the_command_offers_the_library_s_surfaces():
-    from locoman.cli_push import SURFACES as OFFERED
+    from locoman.cli.push import SURFACES as OFFERED
     from locoman.sim.surface_path import SURFACES
 
     assert OFFERED == SURFACES

@@ -1,7 +1,7 @@
 """The run commands, ``reproduce`` and ``simulate``: check, lock, simulate, write, report.
 
 Everything a run could be refused for is checked before the simulation
-starts: the options (:mod:`locoman.cli_checks`), the settings, every output
+starts: the options (:mod:`locoman.cli.checks`), the settings, every output
 path (checked while holding its lock, :mod:`locoman.outputs.locks`), the robot
 and the path (reach and speed, :mod:`locoman.sim.feasibility`).  Results are
 written all or nothing (:mod:`locoman.outputs.run_dir`); a run that completed
@@ -79,7 +79,7 @@ def _run_duration(trajectory: str, duration: float | None) -> float:
 
 def _check_run(args: argparse.Namespace, arm: str, trajectory: str):
     """Return the validated scenario of a run once every option proved useful and feasible."""
-    from locoman.cli_checks import check_run_options
+    from locoman.cli.checks import check_run_options
     from locoman.outputs.figures import check_figure_settings
 
     scenario = scenario_from_args(args, arm, trajectory)

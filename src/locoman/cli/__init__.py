@@ -1,0 +1,222 @@
+"""Command-line interface: a thin layer over the library.
+
+Every command's work is a library call; errors a user can cause are
+:class:`~locoman.errors.LocomanError`, printed as one line with exit status 2.
+Exit statuses and signals: :mod:`locoman.terminal`.
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import importlib
+import os
+import sys
+
+from locoman.cli import commands, runs
+from locoman.cli.options import (
+    COUNT,
+    POSITIVE,
+    ROBOT_HELP,
+    add_robot_options,
+    add_run_options,
+    add_table_options,
+)
+from locoman.cli.push import add_push_parser
+from locoman.errors import LocomanError, OutputExistsError
+from locoman.signals import signals_held
+from locoman.sim.option_table import WEIGHT_OPTIONS
+from locoman.terminal import (
+    EXIT_BAD_INPUT,
+    EXIT_BROKEN_PIPE,
+    Interrupted,
+    say,
+    signals_as_interrupts,
+)
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str) -> None:  # one line, exit 2, like every other bad input
+        command = " ".join(self.prog.split()[1:])
+        hint = f"locoman {command} -h" if command else "locoman -h"
+        self.exit(2, f"locoman: error: {message} (see '{hint}')\n")
+
+
+def _add_sweep_parsers(sub) -> None:
+    """Add ``sweep`` and ``sweep-plot`` to the subcommands ``sub``."""
+    sweep = sub.add_parser("sweep", help="many runs from a TOML SPEC, on a Dask cluster")
+    sweep.add_argument("spec", help="TOML file: [base], [grid], [random], [repeats]")
+    sweep.add_argument("--out", required=True, help="output directory (resumed if a sweep's)")
+    where = sweep.add_mutually_exclusive_group()
+    where.add_argument("--workers", type=int, help="local worker processes (default: cores)")
+    where.add_argument("--scheduler", metavar="ADDRESS", help="an existing Dask scheduler")
+    sweep.add_argument("--batch-size", type=int, help="runs per task (default: ~4 per worker)")
+    sweep.add_argument("--force", action="store_true", help="replace another sweep's results")
+    sweep.set_defaults(func=commands.sweep)
+
+    splot = sub.add_parser("sweep-plot", help="a metric of a sweep over one or two axes")
+    splot.add_argument("dir", help="the sweep's output directory")
+    splot.add_argument("--x", required=True, help="option on the x axis")
+    splot.add_argument("--y", help="option on the y axis (heatmap); none: a line plot")
+    splot.add_argument("--metric", required=True, help="metric column, e.g. max_tracking_error_m")
+    splot.add_argument("--reduce", choices=("max", "min", "mean"), default="max",
+                       help="how runs at the same axis values combine")  # fmt: skip
+    splot.add_argument("--where", action="append", default=[], metavar="KEY=VALUE",
+                       help="keep only runs with this option value (repeatable)")  # fmt: skip
+    splot.add_argument("--output", metavar="FILE", help="figure file (default: in DIR)")
+    splot.add_argument("--format", default="png", help="png, svg or pdf (without --output)")
+    splot.add_argument("--dpi", type=int, default=150, help="figure resolution [dots/inch]")
+    splot.set_defaults(func=commands.sweep_plot)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """Return the argument parser of the ``locoman`` command."""
+    parser = _Parser(prog="locoman", description=__doc__.splitlines()[0])
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+    info = sub.add_parser("info", help="the available platform and arms with their key numbers")
+    info.add_argument("--details", action="store_true", help="load each arm: w_max and P_r")
+    info.set_defaults(func=commands.info)
+
+    check = sub.add_parser("check-urdf", help="consistency report of a mobile-manipulator URDF")
+    check.add_argument("path", help="URDF file whose root link is the platform")
+    check.add_argument("--wheels", nargs=2, metavar=("RIGHT_JOINT", "LEFT_JOINT"), required=True)
+    check.add_argument("--ee", help="end-effector frame (default: printed rule)")
+    check.add_argument("--wheel-radius", type=POSITIVE, help="wheel radius [m] if no geometry")
+    add_robot_options(check, wheels=False)
+    check.set_defaults(func=commands.check_urdf)
+
+    rep = sub.add_parser("reproduce", help="run the paper's section 5 simulations")
+    rep.add_argument("--out", default="out/reproduce", help="output directory")
+    rep.add_argument("--scenario", choices=(*runs.SCENARIOS, "all"), default="all")
+    rep.add_argument("--robot", help=ROBOT_HELP)
+    rep.add_argument("--ee", help="end-effector frame of --robot (default: printed rule)")
+    add_robot_options(rep)
+    add_run_options(rep)
+    rep.set_defaults(func=runs.reproduce)
+
+    sim = sub.add_parser("simulate", help="one scenario with any arm")
+    sim.add_argument("--arm", help="arm on the LABMATE: name or URDF path (default planar2)")
+    sim.add_argument("--robot", help=ROBOT_HELP)
+    sim.add_argument("--ee", help="end-effector frame (required with an arm URDF path)")
+    add_robot_options(sim)
+    sim.add_argument("--trajectory", default="line", help="line, slant, curve or PATH.csv")
+    sim.add_argument("--duration", type=POSITIVE, help="simulated time [s] (default 20)")
+    sim.add_argument("--out", default="out/simulate", help="output directory")
+    sim.add_argument(
+        "--controller", choices=("paper", "qp"), default="paper",
+        help="paper: the decoupled law with the passive arm; qp: the whole-body QP",
+    )  # fmt: skip
+    sim.add_argument("--solver", help="QP solver of the qp controller (default daqp)")
+    sim.add_argument(
+        "--no-manipulability", dest="manipulability", action="store_false",
+        help="switch the QP's manipulability task off",
+    )  # fmt: skip
+    add_run_options(sim)
+    add_table_options(sim, ("speed", *WEIGHT_OPTIONS))
+    sim.set_defaults(func=runs.simulate)
+
+    add_push_parser(sub)
+
+    _add_sweep_parsers(sub)
+
+    bench = sub.add_parser("bench", help="time the control step and a whole scenario")
+    bench.add_argument("--json", action="store_true", help="print one JSON object")
+    bench.add_argument("--repeats", type=COUNT, default=2000, help="timed control steps")
+    bench.set_defaults(func=commands.bench)
+
+    from locoman.cli.carry import add_carry_parser
+
+    add_carry_parser(sub)
+    return parser
+
+
+_OPTIONS = (
+    ("ee=FRAME", "--ee FRAME"),
+    ("wheel_radius=R", "--wheel-radius R"),
+    ("force=True", "--force"),
+    ("another out_dir", "another --out"),
+    ("package_dirs['", "--package-dir "),
+    ("'] = DIR", "=DIR"),
+    ("lock=", "--lock "),
+    ("load_robot_urdf(PATH, wheels=(RIGHT, LEFT))", "--robot PATH --wheels RIGHT LEFT"),
+)
+"""How the library's parameter names read as this command's options."""
+
+
+def _message(exc: LocomanError) -> str:
+    """Return what the CLI says of ``exc``, in the words of its options."""
+    message = " ".join(str(exc).split())
+    for library, option in _OPTIONS:
+        message = message.replace(library, option)
+    if isinstance(exc, OutputExistsError):
+        return f"{message}; pass --force to replace it, or choose another path"
+    return message
+
+
+def _quiet_stdout() -> None:
+    """Point stdout at /dev/null, so that the interpreter's last flush cannot fail again."""
+    with contextlib.suppress(OSError, ValueError):
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+
+
+_RUN_MODULES = (
+    "locoman.sim.scenario",
+    "locoman.model.workspace",
+    "locoman.outputs.run_dir",
+)
+_MODULES = {
+    "info": ("locoman.model.arms",),
+    "check-urdf": ("locoman.model.robot", "locoman.outputs.analysis"),
+    "reproduce": _RUN_MODULES,
+    "simulate": _RUN_MODULES,
+    "bench": ("locoman.bench",),
+    "sweep": ("locoman.sweep",),
+    "sweep-plot": ("locoman.sweep.plot",),
+}
+"""What each command imports: numpy, scipy, pinocchio, matplotlib and the modules on them."""
+
+
+def _start_up(args: argparse.Namespace) -> None:
+    """Import what the command needs with Ctrl-C held back until the imports are done.
+
+    A KeyboardInterrupt raised inside an extension module's initialisation (numpy's)
+    crashed the interpreter; held back, it is acted on right after.
+    """
+    extra = ("locoman.outputs.visualize",) if getattr(args, "html", None) else ()
+    with signals_held():
+        for name in (*_MODULES.get(args.command, _RUN_MODULES), *extra):
+            importlib.import_module(name)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the ``locoman`` command; return its exit status (see :mod:`locoman.terminal`)."""
+    with signals_as_interrupts():
+        try:
+            args = build_parser().parse_args(argv)
+            _start_up(args)
+            status = args.func(args)
+            sys.stdout.flush()
+            return status
+        except LocomanError as exc:
+            say(f"error: {_message(exc)}")
+            return EXIT_BAD_INPUT
+        except BrokenPipeError:
+            _quiet_stdout()
+            say("error: standard output was closed before everything was printed")
+            return EXIT_BROKEN_PIPE
+        except Interrupted as exc:
+            say(f"interrupted ({exc}); nothing half-written is left")
+            return exc.exit_status
+        except KeyboardInterrupt:
+            say("interrupted; nothing half-written is left")
+            return 130
+
+
+def console_main() -> None:
+    """Entry point of the console script."""
+    sys.exit(main())
+
+
+if __name__ == "__main__":
+    console_main()
