@@ -58,6 +58,16 @@ def bench_paper_step(repeats: int = 2000) -> dict:
     return {"paper_step_us": statistics.median(times) / 1e3, "paper_steps": len(times)}
 
 
+def median_wall(work, runs: int) -> float:
+    """Return the median wall time of ``runs`` calls of ``work()`` [s]."""
+    walls = []
+    for _ in range(runs):
+        start = time.perf_counter()
+        work()
+        walls.append(time.perf_counter() - start)
+    return statistics.median(walls)
+
+
 def bench_scenario(runs: int = 3, duration: float = 20.0) -> dict:
     """Return the median wall time of the 20 s ``line`` scenario and its real-time factor.
 
@@ -68,12 +78,7 @@ def bench_scenario(runs: int = 3, duration: float = 20.0) -> dict:
 
     robot, ref, path = _paper_setup()
     scenario = Scenario(duration=duration)
-    walls = []
-    for _ in range(runs):
-        t0 = time.perf_counter()
-        run(scenario, robot=robot, reference=ref, path=path)
-        walls.append(time.perf_counter() - t0)
-    wall = statistics.median(walls)
+    wall = median_wall(lambda: run(scenario, robot=robot, reference=ref, path=path), runs)
     return {
         "scenario_wall_s": wall,
         "scenario_realtime_factor": duration / wall,

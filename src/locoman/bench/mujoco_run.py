@@ -2,8 +2,7 @@
 
 from __future__ import annotations
 
-import statistics
-import time
+from . import median_wall
 
 
 def bench_mujoco_scenario(runs: int = 3, duration: float = 20.0) -> dict:
@@ -21,12 +20,7 @@ def bench_mujoco_scenario(runs: int = 3, duration: float = 20.0) -> dict:
     robot = load_robot("planar2")
     reference = reference_point(robot)
     scenario = Scenario(duration=duration, plant=PlantSettings(kind="mujoco", operator="pull"))
-    walls = []
-    for _ in range(runs):
-        start = time.perf_counter()
-        run(scenario, robot=robot, reference=reference)
-        walls.append(time.perf_counter() - start)
-    wall = statistics.median(walls)
+    wall = median_wall(lambda: run(scenario, robot=robot, reference=reference), runs)
     return {
         "mujoco_wall_s": wall,
         "mujoco_realtime_factor": duration / wall,
