@@ -61,3 +61,19 @@ def test_library_errors_do_not_name_command_line_flags():
                         if flag.search(const.value):
                             offences.append(f"{module}:{node.lineno}: {const.value.strip()}")
     assert not offences, "\n".join(offences)
+
+
+def test_every_package_is_shipped():
+    """A non-editable install ships only the packages pyproject.toml lists."""
+    try:
+        import tomllib
+    except ModuleNotFoundError:  # Python 3.10
+        import tomli as tomllib
+
+    listed = set(
+        tomllib.loads((SRC.parents[1] / "pyproject.toml").read_text())["tool"]["setuptools"][
+            "packages"
+        ]
+    )
+    found = {".".join(p.parent.relative_to(SRC.parent).parts) for p in SRC.rglob("__init__.py")}
+    assert found <= listed, f"not in pyproject.toml's packages: {sorted(found - listed)}"
