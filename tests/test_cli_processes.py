@@ -15,9 +15,10 @@ import pytest
 from test_cli import assert_one_line_error, run
 from test_run_dir import HOLD
 
+import locoman
 from locoman.outputs.output_checks import MARKER
 
-SRC = Path(__file__).resolve().parents[1] / "src"
+SRC = Path(locoman.__file__).resolve().parents[1]  # the locoman this test imported
 ENV = {**os.environ, "PYTHONPATH": str(SRC), "MPLBACKEND": "Agg"}
 TIMEOUT = 120.0
 

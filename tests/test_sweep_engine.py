@@ -16,6 +16,7 @@ from pathlib import Path
 import psutil
 import pytest
 
+import locoman
 from locoman.cli import main
 from locoman.sweep import expand, open_client, prepare_dir, run_sweep
 from locoman.sweep.engine import pending_runs
@@ -23,7 +24,7 @@ from locoman.sweep.spec import spec_from_dict
 from locoman.sweep.table import read_rows, read_table
 from locoman.sweep.worker import STATUS_FAILED, STATUS_OK, run_batch
 
-SRC = str(Path(__file__).resolve().parents[1] / "src")
+SRC = str(Path(locoman.__file__).resolve().parents[1])  # the locoman this test imported
 ENV = {**os.environ, "PYTHONPATH": SRC, "MPLBACKEND": "Agg"}
 
 
