@@ -36,9 +36,12 @@ class GravityCompensation:
         self._theta = robot.neutral_coordinates()
 
     def torques(self, arm_positions: np.ndarray, arm_rates: np.ndarray) -> np.ndarray:
-        """Return the (n_arm,) joint torques [N m]: gravity at ``arm_positions``, minus damping."""
+        """Return the (n_arm,) joint torques [N m]: gravity at ``arm_positions``, minus damping.
+
+        Keeps the configuration it used as :attr:`q`.
+        """
         robot = self.robot
         self._theta[robot.arm_v] = arm_positions
-        q = robot.coordinates.to_configuration(self._theta)
+        self.q = q = robot.coordinates.to_configuration(self._theta)
         gravity = pin.computeGeneralizedGravity(robot.model, self.data, q)[robot.arm_v]
         return gravity - self.damping * np.asarray(arm_rates, dtype=float)

@@ -44,8 +44,7 @@ class LoadShareCompensation(GravityCompensation):
         """Return the (n_arm,) joint torques [N m]: gravity, the held load, minus damping."""
         tau = super().torques(arm_positions, arm_rates)
         robot = self.robot
-        q = robot.coordinates.to_configuration(self._theta)
         jacobian = pin.computeFrameJacobian(
-            robot.model, self.data, q, robot.ee_frame_id, pin.LOCAL_WORLD_ALIGNED
+            robot.model, self.data, self.q, robot.ee_frame_id, pin.LOCAL_WORLD_ALIGNED
         )
         return tau + jacobian[:3, robot.arm_v].T @ self.force

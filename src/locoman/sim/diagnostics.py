@@ -16,7 +16,6 @@ from locoman.model.robot import MobileManipulator
 from .plant import OperatorAction, Plant, PlantState
 
 _NAN2 = np.full(2, np.nan)
-_NAN_V = np.full(1, np.nan)
 _ZERO3, _ZERO4 = np.zeros(3), np.zeros(4)
 
 
@@ -58,10 +57,9 @@ class Diagnostics:
         """Return this period's raw sample (copies only: the loop calls it every period)."""
         diag = command.diagnostics
         extras = state.extras or {}
-        return {
+        sample = {
             "theta": state.theta,
             "nu": state.nu,
-            "velocity": _NAN_V if state.velocity is None else state.velocity,
             "applied": applied,
             "hand": action.hand,
             "reference_desired": diag.get("reference_desired", _NAN2),
@@ -72,12 +70,15 @@ class Diagnostics:
             "operator_force": extras.get("operator_force", _ZERO3),
             "wheel_slip": extras.get("wheel_slip", _ZERO4),
         }
+        if state.velocity is not None:  # a plant that slips says its true velocity
+            sample["velocity"] = state.velocity
+        return sample
 
     def derive(self, raw: dict[str, np.ndarray], plant: Plant) -> dict[str, np.ndarray]:
         """Return the record's channels for a block of raw samples (rows = samples)."""
         theta, nu, applied = raw["theta"], raw["nu"], raw["applied"]
-        velocity = raw["velocity"]
-        if velocity.shape[-1] != theta.shape[-1] or np.isnan(velocity).all():
+        velocity = raw.get("velocity")
+        if velocity is None:
             velocity = nu @ self.S.T
         phi = theta[:, 2]
         c, s = np.cos(phi), np.sin(phi)
@@ -157,7 +158,7 @@ class Diagnostics:
 def limit_excess(
     robot: MobileManipulator,
     arm: np.ndarray,
-    arm_rates: np.ndarray,
+    arm_rates: np.ndarray | None,
     wheel_rates: np.ndarray,
     torques: np.ndarray,
     effort: np.ndarray,
@@ -166,12 +167,14 @@ def limit_excess(
     """Return the largest excess over any limit of the model (positions, rates, torques), >= 0.
 
     Works on one sample or on whole series (rows = samples).  ``torques`` are every
-    actuator's (wheels first), ``effort`` their limits (inf for none).
+    actuator's (wheels first), ``effort`` their limits (inf for none).  ``arm_rates`` None:
+    the arm has no motors (a passive arm moved by the operator), so no rate limit applies.
     """
     lower, upper = robot.arm_limits()
     excess = [np.max(arm - upper), np.max(lower - arm)]
-    rate_limit = np.array(robot.model.velocityLimit, dtype=float)[robot.arm_v]
-    excess.append(np.max(np.abs(arm_rates) - rate_limit))
+    if arm_rates is not None:
+        rate_limit = np.array(robot.model.velocityLimit, dtype=float)[robot.arm_v]
+        excess.append(np.max(np.abs(arm_rates) - rate_limit))
     if wheel_speed_limit is not None:
         excess.append(np.max(np.abs(wheel_rates)) - wheel_speed_limit)
     excess.append(np.max(np.abs(torques) - effort))

@@ -50,10 +50,9 @@ def finish(parts, summary_only: bool, progress) -> SimulationResult | RunSummary
     info["qp_failure_times"] = time[failed].tolist()
     info["max_constraint_residual"] = float(series["constraint_residual"].max())
     torques = np.column_stack([series["torques"], series["arm_torques"]])
-    rates = 0.0 * series["arm_rates"] if passive else None
     info["max_limit_violation"] = limit_excess(
-        robot, series["arm"], series["arm_rates"] if rates is None else rates,
-        series["wheel_rates"], torques, effort, speed_limit,
+        robot, series["arm"], None if passive else series["arm_rates"], series["wheel_rates"],
+        torques, effort, speed_limit,
     )  # fmt: skip
     return SimulationResult(
         time=time,
@@ -101,7 +100,7 @@ class _LimitedSummary(SummaryRecorder):
     def fold(self, k: int, sample: dict) -> None:
         super().fold(k, sample)
         torques = np.concatenate([sample["torques"], sample["arm_torques"]])
-        rates = 0.0 * sample["arm_rates"] if self.passive else sample["arm_rates"]
+        rates = None if self.passive else sample["arm_rates"]
         excess = limit_excess(
             self.robot, sample["arm"], rates, sample["wheel_rates"], torques, self.effort,
             self.speed_limit,
