@@ -75,6 +75,19 @@ class HandJerk(OperatorPath):
     def _positions(self, times: np.ndarray) -> np.ndarray:
         return self.position(times)
 
+    def targets(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Return the stepped position and the path's own velocity and acceleration at ``t``.
+
+        A step has no finite derivative: differenced across ``time`` it reads as
+        offset / h [m/s] and offset / h^2 [m/s^2] (2e4 m/s^2 for a 0.2 mm step at
+        h = 1e-4 s), a feed-forward no robot can follow.  The device reports where the
+        hand is; the step enters the tracking error, which the feedback absorbs.
+        """
+        position, velocity, acceleration = self.path.targets(t)
+        if t >= self.time:
+            position = position + self.offset
+        return position, velocity, acceleration
+
     def event(self, t: float, period: float) -> str | None:
         """Return ``"hand_jump"`` for the control period in which the step happens."""
         return "hand_jump" if t <= self.time < t + period else None

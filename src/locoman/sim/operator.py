@@ -11,7 +11,7 @@ from typing import Protocol
 
 from locoman.sim.plants.plant import OperatorAction
 
-from .paths import OperatorPath, path_targets
+from .paths import OperatorPath
 
 
 class Operator(Protocol):
@@ -22,7 +22,7 @@ class Operator(Protocol):
 
 
 class PathOperator:
-    """The hand moves along ``path``; its derivatives are exact differences of the path.
+    """The hand moves along ``path``; its derivatives are the path's (:meth:`OperatorPath.targets`).
 
     :param path: the hand's path (world frame).
     :param period: the control period [s] (to place the path's events in a period).
@@ -36,7 +36,4 @@ class PathOperator:
     def act(self, t: float) -> OperatorAction:
         """Return where the hand is at ``t`` [s], and the event acting then, if any."""
         event = self._events(t, self.period) if self._events is not None else None
-        return OperatorAction(t, self.path.position(t), self._targets, event)
-
-    def _targets(self, t: float):
-        return path_targets(self.path, t)
+        return OperatorAction(t, self.path.position(t), self.path.targets, event)

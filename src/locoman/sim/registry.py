@@ -161,10 +161,30 @@ def _qp(scenario, robot, reference):
         weights = settings.qp.weights
         weights = replace(weights, platform=0.0, yaw_damping=max(weights.yaw_damping, 1.0))
         settings = replace(settings, qp=replace(settings.qp, weights=weights))
+    settings = replace(settings, qp=rated_wheels(settings.qp, robot, scenario.plant))
     return QpController(
         robot, reference, settings, scenario.estimator, scenario.loop.period,
         scenario.faults.link, scenario.obstacles, told_target=not _pulls(scenario),
     )  # fmt: skip
+
+
+def rated_wheels(qp, robot, plant):
+    """Return the QP settings ``qp`` with the wheel torque bound of the plant's wheel motors
+    when none is set.
+
+    Every plant the QP drives has motors (it needs arm motors); a QP that is not told their
+    stall torque asks for what they cannot give (hundreds of N m for a step of the hand),
+    and the motors deliver only their line: the wheels spin against the floor while the
+    arm moves as if they had not.
+    """
+    from dataclasses import replace
+
+    from locoman.sim.plants.motors import motor_ratings
+
+    if qp.wheel_torque_limit is not None:
+        return qp
+    stall = motor_ratings(robot, plant.wheel_torque_limit).stall_torque[:2]
+    return replace(qp, wheel_torque_limit=float(stall.min()))
 
 
 def _describe_qp(scenario, controller) -> dict:

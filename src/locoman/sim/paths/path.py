@@ -35,6 +35,11 @@ class OperatorPath(ABC):
         clipped = np.minimum(np.maximum(times.reshape(-1), 0.0), self.duration)
         return self._positions(clipped).reshape(times.shape + (3,))
 
+    def targets(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Return (position [m], velocity [m/s], acceleration [m/s^2]) at ``t`` [s]
+        (:func:`path_targets`)."""
+        return path_targets(self, t)
+
     @property
     def start(self) -> np.ndarray:
         """Return the position at t = 0 [m]."""
