@@ -20,6 +20,7 @@ What the QP is told of the operator depends on the operator mode:
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import replace
 
@@ -56,6 +57,9 @@ class QpController:
     :param told_target: the QP is told the hand's target (the operator's input device);
         False for an operator who holds the robot's hand, which has no device: the
         ``end_effector`` task is off (see the module docstring).
+    :param turn_with_path: the ``yaw_damping`` task turns the platform with the direction
+        of the hand's path (:func:`path_heading`) instead of only damping its turns: for a
+        robot whose P_r task is off because P_r lies near the wheel axle.
     """
 
     def __init__(
@@ -68,6 +72,7 @@ class QpController:
         link_faults: MeasurementFaults | None = None,
         obstacles: Sequence[Obstacle] = (),
         told_target: bool = True,
+        turn_with_path: bool = False,
     ) -> None:
         qp = settings.qp
         self.told_target = told_target
@@ -87,6 +92,7 @@ class QpController:
         self.outer_loop = OuterLoop(settings.gains)
         self._platform = self.qp.task("platform")
         self._end_effector = self.qp.task("end_effector")
+        self._yaw = self.qp.task("yaw_damping") if turn_with_path and told_target else None
         self._S = self.qp.state.S
         self._theta = np.zeros(robot.model.nv)
         self._wheels = robot.constraints.wheel_v
@@ -119,7 +125,10 @@ class QpController:
         outer = np.array(self.outer_loop.acceleration(output, y_d, yd_d, ydd_d))
         self._platform.set_target(outer)
         if self.told_target:
-            self._end_effector.set_target(*operator.targets())
+            targets = operator.targets()
+            self._end_effector.set_target(*targets)
+            if self._yaw is not None:
+                self._yaw.set_heading(*path_heading(targets[1], targets[2], pose[2]))
         if self._collision is not None:
             self._collision.time = t
         command = self.qp.step(q, self._S @ nu)
@@ -141,6 +150,28 @@ class QpController:
     def fault_counts(self) -> dict[str, int]:
         """Return {"dropped_measurements": n} for the samples the link lost."""
         return {"dropped_measurements": self.estimator.link.dropped}
+
+
+PATH_SPEED_FLOOR = 1e-3
+"""[m/s] Below this hand speed the path has no direction: the platform's turns are only
+damped."""
+
+
+def path_heading(
+    velocity: np.ndarray, acceleration: np.ndarray, phi: float
+) -> tuple[float | None, float]:
+    """Return (the heading [rad] along the hand's path nearest ``phi``, forwards or
+    backwards, and its turning rate [rad/s]); (None, 0) when the hand is (almost) still.
+
+    The rate is the path's curvature times its speed, (v_x a_y - v_y a_x) / |v|^2.
+    """
+    vx, vy = float(velocity[0]), float(velocity[1])
+    speed2 = vx * vx + vy * vy
+    if speed2 < PATH_SPEED_FLOOR**2:
+        return None, 0.0
+    along = math.atan2(vy, vx)
+    heading = phi + math.remainder(along - phi, math.pi)  # a differential drive backs up too
+    return heading, (vx * float(acceleration[1]) - vy * float(acceleration[0])) / speed2
 
 
 def check_start(

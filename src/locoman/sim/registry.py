@@ -155,15 +155,17 @@ def _qp(scenario, robot, reference):
     from locoman.model.reference import MAX_TURN_RATE, sideways_turn_rate
 
     settings = scenario.controller
-    if sideways_turn_rate(robot, reference.position_platform, scenario.speed) > MAX_TURN_RATE:
+    sideways = sideways_turn_rate(robot, reference.position_platform, scenario.speed)
+    if sideways > MAX_TURN_RATE:
         # P_r's task would spin the platform (as the paper's law would): the end effector's
-        # task alone drives the robot, and a yaw damping keeps the heading steady
+        # task alone drives the robot, and the yaw task turns the platform with the path
         weights = settings.qp.weights
         weights = replace(weights, platform=0.0, yaw_damping=max(weights.yaw_damping, 1.0))
         settings = replace(settings, qp=replace(settings.qp, weights=weights))
     return QpController(
         robot, reference, settings, scenario.estimator, scenario.loop.period,
         scenario.faults.link, scenario.obstacles, told_target=not _pulls(scenario),
+        turn_with_path=sideways > MAX_TURN_RATE,
     )  # fmt: skip
 
 

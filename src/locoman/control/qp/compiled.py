@@ -134,10 +134,10 @@ class CompiledQp:
             pack.ints_at(hdr.EE_AXES, task.axes)
             pack.floats_at(hdr.F_EE, [np.sqrt(task.weight), task.gains.kp, task.gains.kd])
             rows += len(task.axes)
-        task = active.get(YawDampingTask)
+        task = self.yaw = active.get(YawDampingTask)
         if task is not None:
             pack.ints[hdr.YAW_ON] = 1
-            pack.floats_at(hdr.F_YAW, [np.sqrt(task.weight), task.damping])
+            pack.floats_at(hdr.F_YAW, [np.sqrt(task.weight), task.damping, 0.0])
             rows += 1
         task = self.manipulability = active.get(ManipulabilityTask)
         if task is not None:
@@ -235,6 +235,8 @@ class CompiledQp:
         else:
             jac_g, hessian = jac_ee, self._no_frame()[3]
         target = self.posture.target if self.posture is not None else self._no_frame()[3]
+        if self.yaw is not None:  # the heading's part of the yaw target, read every step
+            self.fp[self.ip[k.F_YAW] + 2] = self.yaw.target_acceleration(q)
         return (
             q, v, data.M, data.nle, jac_ee, drift, position, feedforward, outer, jac_g, hessian,
             target, self.fp, self.ip, self.out,

@@ -110,7 +110,7 @@ def _row_tasks(q, v, jac_ee, drift_ee, pos_ee, ff_ee, outer, fp, ip, jac, err):
     if ip[YAW_ON]:
         o = ip[F_YAW]
         jac[r, 2] = fp[o]
-        err[r] = fp[o] * fp[o + 1] * v[2]
+        err[r] = fp[o] * (fp[o + 1] * v[2] - fp[o + 2])
 
 
 @kernel
