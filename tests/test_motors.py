@@ -80,3 +80,27 @@ def test_a_wheel_spinning_on_ice_settles_below_its_no_load_speed():
     assert rates.max() <= NO_LOAD * (1.0 + 1e-6)
     assert_close(rates[-1], [NO_LOAD * (1 - load / STALL)] * 2, 2e-3 * NO_LOAD, "settled")
     assert math.isfinite(float(np.abs(plant.wheel_slip()).max()))
+
+
+def test_a_light_joint_on_its_line_settles_at_its_no_load_speed_with_the_plants_step():
+    """A light arm joint whose motor's line is stiff against its inertia (planar2's elbow and
+    shoulder at 1000 N m and 1 rad/s: the elbow's time constant I / (tau_s / w0) is 12 µs
+    against the plant's 5 ms RK4 step, as Stretch's wrist is on its URDF ratings), driven at
+    5 x its stall torque from rest: it reaches w0 and never passes it, and the whole robot
+    moves as a 400-substep RK4 finds (measured: within 1.1e-3 rad/s), where the explicit
+    stages diverged (rates of 1e2 rad/s in the first period, then NaN)."""
+    robot = cached_robot("planar2")
+    ratings = MotorRatings(np.r_[STALL, STALL, 1e3, 1e3], np.r_[NO_LOAD, NO_LOAD, 1.0, 1.0])
+    theta = np.zeros(robot.model.nv)
+    theta[robot.arm_v] = reference_point(robot).arm_configuration
+    command = np.r_[0.0, 0.0, 0.0, 5e3]
+    coarse, fine = FullPlant(robot, 2, ratings=ratings), FullPlant(robot, 400, ratings=ratings)
+    for plant in (coarse, fine):
+        plant.reset(theta)
+    peak = 0.0
+    for _ in range(20):
+        for plant in (coarse, fine):
+            plant.step(command, PERIOD)
+        peak = max(peak, abs(float(coarse.nu[3])))
+    assert peak <= 1.0 + 1e-3
+    assert_close(coarse.nu, fine.nu, 2e-3, "rates after 0.2 s, against 400 substeps")

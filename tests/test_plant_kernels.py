@@ -27,8 +27,8 @@ def test_the_compiled_rk4_equals_the_python_rk4(arm, rng):
     def pull(s, theta, nu):
         return 0.1 * np.sin(theta[2] + 10.0 * s) * np.tanh(nu)
 
-    unlimited = np.full(nx - 2, np.inf)  # stiff back-EMF on a light wrist needs a finer step
-    motors = MotorRatings(np.r_[0.5, 0.5, unlimited], np.r_[20.0, 20.0, unlimited])
+    arm = np.full(nx - 2, 1.0)  # a stiff line on the light wrists: its implicit drag too
+    motors = MotorRatings(np.r_[0.5, 0.5, 50.0 * arm], np.r_[20.0, 20.0, 0.5 * arm])
     for external, ratings in ((None, None), (pull, motors)):
         fast, slow = (theta, nu), (theta, nu)
         for _ in range(10):

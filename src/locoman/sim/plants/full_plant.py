@@ -7,7 +7,13 @@ r"""The full constrained dynamics of platform + arm (the whole-body QP's plant).
 integrated by fixed-step RK4 with the torques held, so the nonholonomic constraints hold
 by construction.  The torques pass through the motors' torque–speed line
 (:mod:`locoman.sim.plants.motors`) at every RK4 stage, at that stage's rates: two
-``minimum``/``maximum`` of arrays, arithmetic a compiled integrator can inline.  The
+``minimum``/``maximum`` of arrays, arithmetic a compiled integrator can inline.  Where a
+motor runs on the sloping part of its line, the line is a viscous drag
+:math:`(\tau_s/\omega_0)\,\omega` whose time constant on a light joint (Stretch's wrist:
+0.0046 kg m^2 against 100 N m s/rad, 46 µs) is far below the RK4 step, where explicit
+stages diverge; that drag is taken implicitly, at the step's end, as MuJoCo's
+``implicitfast`` takes the same line: :math:`(S^T M S + h B)\,\dot\nu = \tau_{line}(\nu)
+- S^T h_{bias}`, B the slopes of the motors on their line, h the RK4 step.  The
 plant works on a copy of the robot's model (``mass_scale`` scales the platform body in
 that copy only).
 """
@@ -56,19 +62,26 @@ class WholeBodyDynamics:
         q = self.coordinates.to_configuration(theta)
         return self._acceleration(q, self.S @ nu, tau)
 
-    def _acceleration(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray) -> np.ndarray:
+    def _acceleration(
+        self, q: np.ndarray, v: np.ndarray, tau: np.ndarray, drag: np.ndarray | None = None
+    ) -> np.ndarray:
         mass = pin.crba(self.model, self.data, q)
         mass = np.triu(mass) + np.triu(mass, 1).T  # crba fills the upper triangle
         bias = pin.nonLinearEffects(self.model, self.data, q, v)
-        return np.linalg.solve(self.St @ mass @ self.S, tau - self.St @ bias)
+        reduced = self.St @ mass @ self.S
+        if drag is not None:
+            reduced = reduced + np.diag(drag)
+        return np.linalg.solve(reduced, tau - self.St @ bias)
 
     def derivative(
-        self, theta: np.ndarray, nu: np.ndarray, tau: np.ndarray
+        self, theta: np.ndarray, nu: np.ndarray, tau: np.ndarray, drag: np.ndarray | None = None
     ) -> tuple[np.ndarray, np.ndarray]:
-        """Return (d theta/dt, d nu/dt) with the torques ``tau`` [N m]."""
+        """Return (d theta/dt, d nu/dt) with the torques ``tau`` [N m]; ``drag`` [kg m^2]
+        (the step times the slopes of the motors on their line) adds to the reduced mass."""
         q = self.coordinates.to_configuration(theta)
         v = self.S @ nu
-        return self.coordinates.rates_from_velocity(theta, v), self._acceleration(q, v, tau)
+        rates = self.coordinates.rates_from_velocity(theta, v)
+        return rates, self._acceleration(q, v, tau, drag)
 
     def integrate(
         self,
@@ -105,13 +118,14 @@ class WholeBodyDynamics:
         """Return what :meth:`integrate` returns, computed by numpy and Python floats."""
 
         def f(s, theta, nu):
-            total = tau
+            total, drag = tau, None
             if motors is not None:
                 low, high = motors.limits(nu)
                 total = np.minimum(np.maximum(tau, low), high)
+                drag = dt * motors.line_slope(tau, nu)  # the line taken at the step's end
             if external is not None:
                 total = total + external(s, theta, nu)
-            return self.derivative(theta, nu, total)
+            return self.derivative(theta, nu, total, drag)
 
         half, sixth = 0.5 * dt, dt / 6.0
         for k in range(steps):

@@ -75,6 +75,14 @@ class MotorRatings:
         low = np.maximum(-tau, -tau * (2.0 - line))
         return low, high
 
+    def line_slope(self, torques: np.ndarray, rates: np.ndarray) -> np.ndarray:
+        """Return tau_s / omega_0 [N m s/rad] where ``torques`` are clipped to the line at
+        ``rates``, at its sloping part or its corner (rest; the delivered torque falls as the
+        joint speeds up in the torque's direction), else 0."""
+        low, high = self.limits(rates)
+        on_line = ((torques > high) & (rates >= 0.0)) | ((torques < low) & (rates <= 0.0))
+        return np.where(on_line, self.back_emf, 0.0)
+
     def saturate(self, torques: np.ndarray, rates: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Return (the torques the motors deliver at ``rates``, which motors saturate)."""
         low, high = self.limits(rates)

@@ -3,7 +3,8 @@ r"""The compiled arithmetic of the full plant's RK4 step (Pinocchio's CRBA and R
 Each of RK4's four stages is two kernel calls around Pinocchio's ``crba`` and
 ``nonLinearEffects``: :func:`stage_in` forms the stage's coordinates, its
 configuration q and velocity :math:`v = S\nu` in a work buffer whose views Pinocchio
-reads; :func:`stage_out` solves :math:`S^T M S\,\dot\nu = \tau - S^T h` (eq. (6)), maps
+reads; :func:`stage_out` solves :math:`S^T M S\,\dot\nu = \tau - S^T h` (eq. (6); a motor
+on the sloping part of its line adds the step times its slope to the diagonal), maps
 v to the coordinates' rates and, after the fourth stage, combines the stages.  The
 arithmetic and its order are :class:`~locoman.sim.plants.full_plant.WholeBodyDynamics`'s
 (the tests compare both).
@@ -146,6 +147,9 @@ def stage_out(w, fp, ip, M, h, stage):
         if w[flags + 1] != 0.0:  # MotorRatings.limits at the stage's rate
             peak, line = w[stall + i], 1.0 - w[nu + i] / w[no_load + i]
             high, low = min(peak, peak * line), max(-peak, -peak * (2.0 - line))
+            rate = w[nu + i]  # on the line or at its corner: the drag acts within the step
+            if (torque > high and rate >= 0.0) or (torque < low and rate <= 0.0):
+                reduced[i, i] += w[flags] * peak / w[no_load + i]  # the line's drag, implicit
             torque = min(max(torque, low), high)
         rhs[i] = (torque + w[external + i]) - total
     nu_dot = _solve(reduced, rhs)
