@@ -154,3 +154,10 @@ def test_targets_set_after_the_build_reach_the_compiled_qp():
     controller.task("posture").target = controller.task("posture").target + 0.3
     controller.task("platform").set_target(np.array([0.5, -0.4]))
     compiled_against_oracle(controller, q, v)
+
+
+def test_a_heading_set_after_the_build_reaches_the_compiled_qp():
+    """The yaw task's heading target (a platform turning with the path) is read every step."""
+    controller, q, v = controller_at("puma", 11, **EVERY_PART)
+    controller.task("yaw_damping").set_heading(2.5, -0.3)
+    compiled_against_oracle(controller, q, v)

@@ -264,3 +264,37 @@ def test_yaw_damping_makes_the_turn_rate_decay_exponentially():
     assert abs(omega[0]) > 0.1
     expected = omega[0] * np.exp(-3.0 * dt * np.arange(len(omega)))
     assert_close(omega, expected, 1e-9, "yaw rate against omega0 exp(-k t)")
+
+
+def test_yaw_task_with_a_heading_turns_the_platform_onto_it_as_its_pd_law():
+    """Given a fixed heading phi_d, alone, the task makes phi follow phi'' = -k_phi phi' +
+    k_h (phi_d - phi): critically damped at k_phi = 2, k_h = 1, phi_d - phi = e0 (1 + t)
+    exp(-t) from rest, to 1e-8 rad over 3 s (a heading across +-pi wraps the error)."""
+    state, q, _ = random_state("puma", seed=7)
+    phi0 = float(np.arctan2(q[3], q[2]))
+    task = YawDampingTask(state, damping=2.0, weight=1.0, heading_gain=1.0)
+    target = phi0 + 0.8 - 2.0 * np.pi  # 0.8 rad ahead, given one turn off
+    task.set_heading(target, 0.0)
+    dt = 1e-2
+    phi = closed_loop(state, [task], q, np.zeros(state.nx), 3.0, dt, lambda s: np.arctan2(
+        s.q[3], s.q[2]
+    ))  # fmt: skip
+    t = dt * np.arange(len(phi))
+    error = np.remainder(target - phi + np.pi, 2.0 * np.pi) - np.pi
+    assert_close(error, 0.8 * (1.0 + t) * np.exp(-t), 1e-8, "heading error against e0 (1+t) e^-t")
+
+
+def test_the_path_heading_is_the_tangent_nearest_the_platform_and_turns_with_curvature():
+    """A circle of radius R at speed s: the tangent's direction, forwards or backwards,
+    whichever is nearer the platform's heading, turning at s / R; a hand at rest: none."""
+    from locoman.control.qp_controller import path_heading
+
+    radius, speed, angle = 2.0, 0.1, 0.7  # on the circle at polar angle 0.7, anticlockwise
+    velocity = speed * np.array([-np.sin(angle), np.cos(angle), 0.0])
+    acceleration = -(speed**2 / radius) * np.array([np.cos(angle), np.sin(angle), 0.0])
+    tangent = angle + np.pi / 2
+    heading, rate = path_heading(velocity, acceleration, 1.9)
+    assert_close([heading, rate], [tangent, speed / radius], 1e-12, "forwards")
+    heading, rate = path_heading(velocity, acceleration, tangent + np.pi - 0.2 + 4 * np.pi)
+    assert_close([heading, rate], [tangent + 5 * np.pi, speed / radius], 1e-12, "backwards")
+    assert path_heading(np.zeros(3), acceleration, 0.3) == (None, 0.0)

@@ -24,7 +24,8 @@ from .task import Task, check_gain
 
 class YawDampingTask(Task):
     r"""The platform's yaw acceleration :math:`\dot\omega` follows
-    :math:`-k_\phi(\omega - \omega_d) + k_h\,(\phi_d - \phi)` (without a heading, :math:`-k_\phi\omega`).
+    :math:`-k_\phi(\omega - \omega_d) + k_h\,(\phi_d - \phi)` (without a heading,
+    :math:`-k_\phi\omega`).
 
     :param state: the whole-body state (velocity index 2 is the planar root's yaw rate).
     :param damping: :math:`k_\phi` [1/s].
