@@ -58,16 +58,23 @@ def test_reproduce_with_a_named_robot(capsys, tmp_path):
 @pytest.mark.parametrize(
     "argv, needles",
     [
-        (["simulate", "--robot", "bot.urdf"], ["'bot.urdf' needs", "--wheels RIGHT LEFT"]),
+        (["simulate", "--robot", "bot.urdf"], ["'bot.urdf'", "does not exist"]),
         (["simulate", "--robot", "tiago", "--arm", "puma"], ["either --arm", "--robot"]),
         (["simulate", "--robot", "nope"], ["unknown robot 'nope'", "tiago"]),
         (["simulate", "--robot", "tiago", "--package-dir", "x"], ["'x' must read NAME=DIR"]),
     ],
-    ids=["no-wheels", "arm-and-robot", "unknown-robot", "bad-package-dir"],
+    ids=["missing-file", "arm-and-robot", "unknown-robot", "bad-package-dir"],
 )
 def test_bad_robot_options_are_one_line(capsys, tmp_path, argv, needles):
     code, _, err = run(capsys, *argv, "--out", tmp_path / "o")
     one_line(code, err, *needles)
+    assert not (tmp_path / "o").exists()
+
+
+def test_a_robot_file_without_wheels_named_lists_the_joints_that_could_be_wheels(capsys, tmp_path):
+    path = write(tmp_path)
+    code, _, err = run(capsys, "simulate", "--robot", path, "--out", tmp_path / "o")
+    one_line(code, err, "needs its driving wheels: --wheels RIGHT LEFT", *sorted(WHEELS))
     assert not (tmp_path / "o").exists()
 
 

@@ -17,7 +17,7 @@ from pathlib import Path
 
 
 def _warm() -> None:
-    from locoman.sweep.worker import loaded_robot
+    from locoman.sweep.robot_options import loaded_robot
 
     loaded_robot("planar2", None)
 

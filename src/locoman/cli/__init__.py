@@ -171,6 +171,7 @@ _OPTIONS = (
     ("lock=", "--lock "),
     ("load_robot_urdf(PATH, wheels=(RIGHT, LEFT))", "--robot PATH --wheels RIGHT LEFT"),
     ("wheels=(RIGHT, LEFT)", "--wheels RIGHT LEFT"),
+    ("arm=PATH", "--arm PATH"),
     ("as out_dir", "as --out"),
     ("for out_dir", "for --out"),
     ("sweep's out_dir", "sweep's --out"),

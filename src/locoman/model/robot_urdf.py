@@ -33,6 +33,7 @@ from .joints import joint_motion
 from .manipulability import Task
 from .robot import MobileManipulator, resolve_frame
 from .virtual_base import read_as_real_base
+from .wheel_roles import check_named_wheels
 from .wheels import find_axle, other_wheels
 
 _EE_WORDS = {"ee", "eef", "tool", "tcp", "effector", "grasp", "grasping"}
@@ -240,6 +241,7 @@ def load_robot_urdf(
     _check_joint_names(model, lock, "joint to lock", path, fixed)
     if set(lock) & set(wheels):
         raise JointError(f"the driving wheels {', '.join(wheels)} cannot be locked")
+    check_named_wheels(model, wheels, f"'{path}'")
     _refuse_other_bases(model, wheels, lock, path, notes, (models.collision, models.visual))
     if ee is None:
         ee, rule = default_ee_frame(model, wheels)

@@ -149,5 +149,18 @@ def load_own_base_robot(
                 )
         return load_named_robot(name, ee, lock, package_dirs, **options)
     if wheels is None:
-        raise ParameterError(f"'{name}' needs its driving wheels: wheels=(RIGHT, LEFT)")
+        raise ParameterError(_without_wheels(name, package_dirs, options.get("xacro_args")))
     return load_robot_urdf(name, tuple(wheels), ee, lock, package_dirs, **options)
+
+
+def _without_wheels(path: str, package_dirs, xacro_args) -> str:
+    """Return why the description ``path``, given without its wheels, cannot run yet (its
+    own errors first: a file that does not load is refused for that)."""
+    import pinocchio as pin
+
+    from .arms import load_urdf_models
+    from .wheel_roles import describe_without_wheels
+
+    models = load_urdf_models(Path(path), pin.JointModelPlanar(), package_dirs, xacro_args,
+                              repair=True)  # fmt: skip
+    return describe_without_wheels(models.model, f"'{path}'", models.fixed_joints)

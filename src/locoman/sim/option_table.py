@@ -38,8 +38,9 @@ class Option:
     help: str
     group: str = RUN
     choices: tuple[str, ...] | None = None
-    nargs: int | None = None
-    """A fixed-length list of ``kind`` values (``None``: a single value)."""
+    nargs: int | str | None = None
+    """A fixed-length list of ``kind`` values, ``"*"`` a list of any length (``None``: a
+    single value)."""
     metavar: tuple[str, ...] | str | None = None
     names_kind: str | None = None
     """The part whose kinds this option chooses among (its choices are their names)."""
@@ -220,9 +221,16 @@ def check_option(
         return None
     if option.nargs is None:
         return _check_scalar(option, value, where)
-    if not (isinstance(value, (list, tuple)) and len(value) == option.nargs):
+    if option.nargs == "*" and not isinstance(value, (list, tuple)):
         raise ParameterError(
-            f"{where}{name} must be a list of {option.nargs} numbers "
+            f"{where}{name} must be a list of {_kind_words(option.kind)[2:]}s, got {value!r}",
+            parameter=name,
+        )
+    fixed = option.nargs != "*"
+    if fixed and not (isinstance(value, (list, tuple)) and len(value) == option.nargs):
+        words = "numbers" if option.kind in (int, float) else f"{_kind_words(option.kind)[2:]}s"
+        raise ParameterError(
+            f"{where}{name} must be a list of {option.nargs} {words} "
             f"({', '.join(option.metavar or ())}), got {value!r}",
             parameter=name,
         )

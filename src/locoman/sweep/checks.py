@@ -19,8 +19,8 @@ from locoman.sim.run_checks import check_run_values
 from locoman.sim.scenario import Parts, build, run
 from locoman.sim.scenario_options import scenario_from_options
 
+from .robot_options import ROBOT_KEYS, run_robot, with_robot_limits
 from .spec import Run, SweepSpec, describe
-from .worker import loaded_robot
 
 TRIALS_S = (0.2, 0.2, 0.6)
 """Simulated times of the trial runs of each kind of run the estimate is made from [s]: a
@@ -47,8 +47,9 @@ def check_run(options: dict) -> Parts:
 
     :raises LocomanError: the run would be refused by ``locoman simulate``.
     """
+    robot, reference = run_robot(options)  # a robot's refusals before the scenario's
+    options = with_robot_limits(options, robot)
     scenario = scenario_from_options(options)  # its QpSettings checked the solver
-    robot, reference = loaded_robot(scenario.arm, scenario.ee)
     parts = build(scenario, robot=robot, reference=reference)
     period = scenario.loop.period
     duration = (parts.loop.steps - 1) * period
@@ -57,7 +58,8 @@ def check_run(options: dict) -> Parts:
 
 
 def _kind(options: dict) -> tuple:
-    return tuple(options[k] for k in ("arm", "ee", "controller", "plant", "operator", "solver"))
+    names = ("arm", "ee", "controller", "plant", "operator", "solver", *ROBOT_KEYS)
+    return tuple(str(options.get(k)) for k in names)
 
 
 def _costs(parts: Parts) -> tuple[float, float]:

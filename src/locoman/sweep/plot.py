@@ -19,8 +19,8 @@ import pyarrow as pa
 from locoman.errors import OutputError, ParameterError
 from locoman.outputs.figures import check_figure_settings
 from locoman.outputs.locks import temp_prefix
-from locoman.sim.option_table import BY_NAME
 
+from .robot_options import SIMULATE_BY_NAME as BY_NAME
 from .worker import STATUS_OK
 
 REDUCE: dict[str, Callable[[list[float]], float]] = {

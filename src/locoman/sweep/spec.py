@@ -1,7 +1,9 @@
 """A sweep SPEC (TOML): a base scenario, grid axes, seeded random axes, repeats over seeds.
 
 Keys are the run options of :mod:`locoman.sim.scenario_options` (``locoman simulate``'s long option
-names with underscores).  :func:`load_spec` refuses unknown tables and keys and bad values;
+names with underscores) and those of a robot with its own base
+(:mod:`locoman.sweep.robot_options`).  :func:`load_spec` refuses unknown tables and keys and
+bad values;
 :func:`expand` returns every run with a stable id, each one's Scenario already validated,
 so a sweep fails before any work or not at all for input reasons.
 """
@@ -21,10 +23,12 @@ import numpy as np
 
 from locoman.errors import LocomanError, ParameterError
 from locoman.model.arms import ARMS
-from locoman.sim.option_table import BY_NAME, Option, check_option, check_options
+from locoman.model.robots import ROBOTS
+from locoman.sim.option_table import Option, check_option, check_options
 from locoman.sim.scenario_options import scenario_from_options
 
 from .applications import SweepApplication, find_application
+from .robot_options import SIMULATE_BY_NAME, check_robot_keys
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -65,7 +69,7 @@ class SweepSpec:
     @property
     def options(self) -> dict[str, Option]:
         """Return the options the SPEC's keys name, by name."""
-        return BY_NAME if self.application is None else self.application.by_name
+        return SIMULATE_BY_NAME if self.application is None else self.application.by_name
 
     @property
     def axes(self) -> list[str]:
@@ -109,7 +113,7 @@ def spec_from_dict(data: dict, source: str = "spec") -> SweepSpec:
     application = None
     if "application" in data:
         application = find_application(data.pop("application"), source)
-    options = BY_NAME if application is None else application.by_name
+    options = SIMULATE_BY_NAME if application is None else application.by_name
     unknown = [k for k in data if k not in TABLES]
     if unknown:
         raise ParameterError(
@@ -239,7 +243,7 @@ def expand(spec: SweepSpec) -> list[Run]:
                     values["seed"] = repeat
                 app = spec.application
                 if app is None:
-                    options = check_options(values)
+                    options = check_options(values, options=SIMULATE_BY_NAME)
                     _check_run(spec, options)
                 else:
                     options = check_options(values, options=app.by_name)
@@ -258,16 +262,22 @@ def _check_run(spec: SweepSpec, options: dict[str, Any]) -> None:
             f"{where}[repeats] count = {spec.repeats} would repeat one deterministic run: the "
             "seed acts on noise and drop only, both 0; set noise or drop, or remove [repeats]"
         )
-    arm, path = options["arm"], options["trajectory"]
+    arm, path, robot = options["arm"], options["trajectory"], options["robot"]
     if arm not in ARMS and not Path(arm).is_file():
         raise ParameterError(
             f"{where}arm {arm!r} is neither a named arm ({', '.join(ARMS)}) nor a URDF file"
+        )
+    if robot is not None and robot not in ROBOTS and not Path(robot).is_file():
+        raise ParameterError(
+            f"{where}robot {robot!r} is neither a named robot ({', '.join(ROBOTS)}) nor a "
+            "URDF or xacro file"
         )
     if path not in BUILT_IN_PATHS and not Path(path).is_file():
         raise ParameterError(
             f"{where}trajectory {path!r} is neither {', '.join(BUILT_IN_PATHS)} nor a CSV file"
         )
     try:
+        check_robot_keys(options)
         scenario_from_options(options)
     except LocomanError as error:
         raise type(error)(f"{where}{error}", parameter=error.parameter) from error

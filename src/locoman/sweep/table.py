@@ -21,9 +21,9 @@ import pyarrow.parquet as pq
 
 from locoman.errors import OutputError
 from locoman.outputs.locks import temp_prefix
-from locoman.sim.option_table import OPTIONS
 
 from .applications import APPLICATIONS
+from .robot_options import SIMULATE_OPTIONS
 from .worker import METRICS, STATUS_FAILED, STATUS_OK
 
 PARTS, TABLE, CORRUPT = "parts", "runs.parquet", "corrupt"
@@ -36,7 +36,7 @@ _STATUSES = (STATUS_OK, STATUS_FAILED)
 def schema(application=None) -> pa.Schema:
     """Return the table's schema: run id, every option, every metric, status, error, wall time
     (the options and metrics of ``simulate``, or of a registered application)."""
-    options = OPTIONS if application is None else application.options
+    options = SIMULATE_OPTIONS if application is None else application.options
     metrics = METRICS if application is None else application.metrics
     fields = [pa.field("run_id", pa.string())]
     fields += [pa.field(o.name, pa.string() if o.nargs else _ARROW[o.kind]) for o in options]

@@ -1,23 +1,22 @@
 """What a worker does: run a batch of scenarios and return one row per run.
 
 Each worker process keeps the robots it has loaded and their reference points
-(:func:`loaded_robot`), so a sweep pays for loading an arm once per worker, not per run.
+(:func:`~locoman.sweep.robot_options.run_robot`), so a sweep pays for loading an arm or a
+robot once per worker, not per run.
 A run that raises is a row with its status and error text; it never stops the batch.
 """
 
 from __future__ import annotations
 
-import functools
 import json
 import time
 from typing import Any
 
-from locoman.model.reference import ReferencePoint, reference_point
-from locoman.model.robot import MobileManipulator, load_robot
 from locoman.outputs.report import metrics
-from locoman.sim.option_table import OPTIONS
 from locoman.sim.scenario import run
 from locoman.sim.scenario_options import scenario_from_options
+
+from .robot_options import SIMULATE_OPTIONS, run_robot, with_robot_limits
 
 METRICS = (
     "max_tracking_error_m", "final_tracking_error_m", "tracking_error_after_transient_m",
@@ -38,18 +37,10 @@ obstacles) is missing."""
 STATUS_OK, STATUS_FAILED = "ok", "failed"
 
 
-@functools.cache
-def loaded_robot(arm: str, ee: str | None) -> tuple[MobileManipulator, ReferencePoint]:
-    """Return the robot ``arm`` (end effector ``ee``) and its reference point, loaded once
-    per process."""
-    robot = load_robot(arm, ee=ee)
-    return robot, reference_point(robot)
-
-
 def parameter_columns(options: dict[str, Any], application=None) -> dict[str, Any]:
     """Return the run's options as table columns (list-valued options as JSON text): a run
     of ``simulate``'s, or of a :class:`~locoman.sweep.applications.SweepApplication`."""
-    declared = OPTIONS if application is None else application.options
+    declared = SIMULATE_OPTIONS if application is None else application.options
     return {
         o.name: json.dumps(options[o.name]) if o.nargs and options[o.name] is not None
         else options[o.name]
@@ -63,8 +54,8 @@ def run_one(run_id: str, options: dict[str, Any]) -> dict[str, Any]:
     row.update(dict.fromkeys(METRICS))
     t0 = time.perf_counter()
     try:
-        scenario = scenario_from_options(options)
-        robot, reference = loaded_robot(scenario.arm, scenario.ee)
+        robot, reference = run_robot(options)
+        scenario = scenario_from_options(with_robot_limits(options, robot))
         values = metrics(run(scenario, robot=robot, reference=reference))
     except Exception as error:  # one run's failure is its row's, never the sweep's
         row.update(status=STATUS_FAILED, error=f"{type(error).__name__}: {error}")

@@ -1,0 +1,150 @@
+"""What the joints a user names as driving wheels (or does not name) really are.
+
+A differential drive rolls on two wheels fixed to the platform, each turning without
+end about one horizontal axle.  Published descriptions name many other joints
+``wheel``: the steering joint above a steered wheel (Dexmate Vega's ``R_wheel_j1``),
+the wheel at the end of a leg (Centauro's ``j_wheel_1``, below five leg joints).  These
+functions say so first, before any later check gives a reason that is not the one that
+blocks (a steering joint taken for a wheel makes the real wheel below it look like a
+roller).  :func:`describe_without_wheels` says what a description offers when no
+wheels were named: the joints that could be wheels, or why it has none (an arm, legs).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+
+import numpy as np
+import pinocchio as pin
+
+from locoman.errors import JointError
+
+from .joints import joint_motion
+from .wheels import MIN_WHEEL_RANGE
+
+VERTICAL = np.cos(np.radians(10.0))
+"""A joint axis within 10 degrees of the vertical turns about the vertical (steers)."""
+
+MAX_WHEEL_MOUNT = 1
+"""Moving joints a driving wheel may hang on between itself and the platform (a
+steering joint, locked straight); more are a leg or a suspension that moves the wheel."""
+
+LEG_DROP = 0.05
+"""[m] A chain of joints whose far end lies this far below the root link at the
+neutral configuration hangs down: a leg."""
+
+
+def _world_axis(model: pin.Model, data: pin.Data, jid: int) -> np.ndarray:
+    return data.oMi[jid].rotation @ joint_motion(model, jid)[1]
+
+
+def _rolls(model: pin.Model, data: pin.Data, jid: int) -> bool:
+    """Return whether joint ``jid`` could be a wheel: one rotation about a horizontal axis
+    without end (continuous, a revolute free for :data:`~locoman.model.wheels.MIN_WHEEL_RANGE`,
+    or a wheel-named revolute whose limits are absent, as on Centauro)."""
+    joint = model.joints[jid]
+    if joint.nv != 1 or joint_motion(model, jid)[0] != "revolute":
+        return False
+    if abs(_world_axis(model, data, jid)[2]) > VERTICAL:
+        return False
+    if joint.nq == 2:
+        return True
+    lo, hi = model.lowerPositionLimit[joint.idx_q], model.upperPositionLimit[joint.idx_q]
+    unset = lo == hi == 0.0 and "wheel" in model.names[jid].lower()
+    return unset or hi - lo >= MIN_WHEEL_RANGE
+
+
+def _neutral(model: pin.Model) -> pin.Data:
+    data = model.createData()
+    pin.forwardKinematics(model, data, pin.neutral(model))
+    return data
+
+
+def _mounts(model: pin.Model, jid: int) -> list[int]:
+    """Return the moving joints between the platform (joint 1) and joint ``jid``."""
+    return [a for a in model.supports[jid][:-1] if a > 1]
+
+
+def check_named_wheels(model: pin.Model, wheels: Iterable[str], source: str) -> None:
+    """Refuse named wheels that are not wheels of a differential drive, in words that
+    name what they are: a steering joint (naming the wheel it steers), or a wheel at the
+    end of a leg or a suspension (naming the joints it hangs on).
+
+    :raises JointError: the first named joint that is not a platform's driving wheel.
+    """
+    data = _neutral(model)
+    for name in wheels:
+        jid = model.getJointId(name)
+        if model.joints[jid].nv != 1 or joint_motion(model, jid)[0] != "revolute":
+            continue  # the wheel checks say what it is
+        if abs(_world_axis(model, data, jid)[2]) > VERTICAL:
+            below = [model.names[j] for j in range(jid + 1, model.njoints)
+                     if jid in model.supports[j] and _rolls(model, data, j)]  # fmt: skip
+            steers = f"; the wheel it steers is '{below[0]}'" if below else ""
+            raise JointError(
+                f"wheel joint '{name}' of {source} turns about the vertical: it is a steering "
+                f"joint, not a wheel{steers}; name the joints the wheels roll on",
+                parameter="wheels",
+            )
+        mounts = _mounts(model, jid)
+        if len(mounts) > MAX_WHEEL_MOUNT:
+            raise JointError(
+                f"wheel joint '{name}' of {source} hangs on {len(mounts)} joints "
+                f"({', '.join(model.names[a] for a in mounts)}): a leg or a suspension that "
+                "moves the wheel, as on a wheel-legged robot; locoman drives differential-drive "
+                "bases, whose two driving wheels turn on one axle fixed to the platform",
+                parameter="wheels",
+            )
+
+
+def _limbs(model: pin.Model, data: pin.Data) -> str:
+    """Return what the chains of moving joints from the root link look like: legs (two or
+    more hang down at the neutral configuration), arms, or single joints."""
+    tops = [j for j in range(2, model.njoints) if model.parents[j] == 1]
+    down, longest = 0, 0
+    for top in tops:
+        below = [j for j in range(top, model.njoints) if top in model.supports[j]]
+        longest = max(longest, max(len(_mounts(model, j)) + 1 for j in below))
+        if min(data.oMi[j].translation[2] for j in below) < -LEG_DROP:
+            down += 1
+    chains = f"{len(tops)} chain{'s' if len(tops) != 1 else ''} from the root link"
+    if down >= 2:
+        return f"{chains}, {down} of them hanging down: legs"
+    return f"{chains}: {'arms or hands on a fixed base' if longest >= 2 else 'single joints'}"
+
+
+def describe_without_wheels(model: pin.Model, source: str, fixed: Iterable[str] = ()) -> str:
+    """Return the one-line reason a description loaded with no wheels named cannot run
+    yet: the joints that could be its wheels (to name), or why it has none (``fixed``:
+    the description's fixed joints, whose wheel-named ones are said)."""
+    data = _neutral(model)
+    moving = [j for j in range(2, model.njoints) if model.joints[j].nv > 0]
+    rolling = [j for j in moving if _rolls(model, data, j)]
+    mounted = [model.names[j] for j in rolling if len(_mounts(model, j)) <= MAX_WHEEL_MOUNT]
+    if len(mounted) >= 2:
+        return (
+            f"{source} needs its driving wheels: wheels=(RIGHT, LEFT); its joints that turn "
+            f"without end about a horizontal axis are {', '.join(mounted)}"
+        )
+    if rolling and not mounted:
+        first = rolling[0]
+        what = (
+            f"its joints that turn without end about a horizontal axis "
+            f"({', '.join(model.names[j] for j in rolling)}) hang on legs, arms or suspensions "
+            f"('{model.names[first]}' on {len(_mounts(model, first))} joints)"
+        )
+    elif not moving:
+        what = "it has no moving joint (one rigid body)"
+    else:
+        what = (
+            f"none of its {len(moving)} moving joints turns without end about a horizontal "
+            f"axis on the platform (they form {_limbs(model, data)})"
+        )
+    wheels = [name for name in fixed if "wheel" in name.lower()]
+    if wheels:
+        what += f"; its wheel joints {', '.join(wheels)} are fixed joints"
+    return (
+        f"{source} has no driving wheels: {what}; locoman runs robots with their own "
+        "differential-drive base (two wheel joints on one axle), and arms mounted on the "
+        "LABMATE (arm=PATH)"
+    )
