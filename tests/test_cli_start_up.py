@@ -18,7 +18,8 @@ def test_building_the_parser_imports_no_numerical_library():
 
 
 def test_the_carry_choices_are_the_librarys():
-    from locoman.applications.carry import command, scenario, world
+    from locoman.applications.carry import choices as command
+    from locoman.applications.carry import scenario, world
 
     assert command.CARRY_PATHS == scenario.CARRY_PATHS
     assert command.SLAVE_PLATFORMS == scenario.SLAVE_PLATFORMS

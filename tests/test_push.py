@@ -276,7 +276,7 @@ def test_a_plant_without_a_wrist_sensor_reads_no_wrench():
 
 
 def test_the_command_offers_the_library_s_surfaces():
-    from locoman.applications.push.command import SURFACES as OFFERED
+    from locoman.applications.push.choices import SURFACES as OFFERED
     from locoman.applications.push.surface_path import SURFACES
 
     assert OFFERED == SURFACES

@@ -21,7 +21,10 @@ import numpy as np
 import pinocchio as pin
 
 from locoman.errors import SingularityError, TrajectoryError
+from locoman.model.reference import ReferencePoint, arm_configuration
+from locoman.model.robot import MobileManipulator
 from locoman.model.workspace import Workspace
+from locoman.sim.faults import HandJerk
 from locoman.sim.paths import OperatorPath, make_path
 
 _MARGIN = 1e-3
@@ -111,6 +114,37 @@ def check_manipulability(robot, reference) -> None:
     )
 
 
+def start_of_path(robot: MobileManipulator, reference: ReferencePoint, tip: str) -> np.ndarray:
+    """Return the world position of the path's frame with the platform at the origin, heading
+    +X, and the arm at its preferred configuration [m]."""
+    frame = robot.ee_frame_id if tip == "ee" else robot.guided_frame_id
+    q = arm_configuration(robot, reference.arm_configuration)
+    return robot.frame_placement(q, frame).translation.copy()
+
+
+def check_feasible(scenario, robot, reference, path, duration: float) -> None:
+    """Return None if the arm can follow ``path`` for ``duration`` [s], its hand jumps too
+    (the scenario's, or one the path carries as a :class:`HandJerk`).
+
+    :raises TrajectoryError: out of reach or too fast (above).
+    :raises SingularityError: the arm cannot move its guided point at all.
+    """
+    from locoman.model.workspace import workspace
+
+    check_manipulability(robot, reference)
+    frame = scenario.tip_frame_id(robot)
+    space = workspace(robot, frame, arm_configuration(robot, reference.arm_configuration))
+    jumps = []
+    while isinstance(path, HandJerk):  # a jump is a fault on purpose, not a path's speed
+        jumps.append(path.offset)
+        path = path.path
+    if scenario.faults.hand_jump is not None:
+        jumps.append(np.array([*scenario.faults.hand_jump[1:], 0.0]))
+    check_path(path, space, duration, scenario.loop.period)
+    for jump in jumps:
+        check_jump(jump, space)
+
+
 def checked_path(scenario, robot, reference) -> OperatorPath:
     """Return the operator's path of ``scenario`` for ``robot`` (with its ``reference``
     point), refused if the arm cannot follow it; the hand jump, a fault, is added by
@@ -118,8 +152,6 @@ def checked_path(scenario, robot, reference) -> OperatorPath:
 
     :raises TrajectoryError: see :func:`check_path` and :func:`check_jump`.
     """
-    from locoman.sim.scenario import check_feasible, start_of_path  # it imports this module
-
     start = start_of_path(robot, reference, scenario.tip_frame)
     duration = scenario.duration
     path = make_path(scenario.trajectory, start, scenario.speed, duration or 20.0)

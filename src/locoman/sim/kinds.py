@@ -10,15 +10,14 @@ the option table's choices, the refusals of an option a kind does not take, whic
 and controller fit together, and the default plant of a run.
 
 This module imports no numerical library: the command line's parser reads it.  The
-built-in plants, controllers and operators are registered by :mod:`locoman.sim.registry`
-(imported on the first look-up); applications are found through the entry-point group
+built-in plants, controllers and operators are registered by :mod:`locoman.sim.registry`,
+which the package :mod:`locoman.sim` imports; applications are found through the entry-point group
 ``locoman.applications`` (``name = "module:ATTRIBUTE"``, an :class:`ApplicationKind`),
 loaded on the first look-up too, so that the library never imports an application.
 """
 
 from __future__ import annotations
 
-import importlib
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from importlib.metadata import entry_points
@@ -168,7 +167,6 @@ def _table(part: str) -> dict:
     if part == APPLICATION:
         _load_applications()
         return _REGISTRY.applications
-    importlib.import_module("locoman.sim.registry")  # registers the built-in kinds
     tables = {
         PLANT: _REGISTRY.plants, CONTROLLER: _REGISTRY.controllers,
         OPERATOR: _REGISTRY.operators,

@@ -72,7 +72,6 @@ def check_kinds(scenario) -> None:
         fit (the plants that would), an option a kind does not take (named).
     """
     from locoman.sim.option_table import check_scenario_accepted
-    from locoman.sim.scenario import Scenario
 
     plant = kinds.plant_kind(scenario.plant.kind)
     controller = kinds.controller_kind(scenario.controller.kind)
@@ -85,7 +84,7 @@ def check_kinds(scenario) -> None:
             f"{why}: the {controller.name} controller cannot run on the {plant.name} plant "
             f"with the {operator.name} operator{instead}"
         )
-    check_scenario_accepted(scenario, Scenario())
+    check_scenario_accepted(scenario, type(scenario)())  # its defaults
 
 
 def make_plant(scenario, robot, reference):

@@ -21,7 +21,7 @@ from locoman.control.measurement import MeasurementFaults
 from locoman.control.settings import ControllerSettings, EstimatorSettings
 from locoman.errors import ParameterError
 from locoman.model.obstacles import Obstacle
-from locoman.model.reference import ReferencePoint, arm_configuration, reference_point
+from locoman.model.reference import ReferencePoint, reference_point
 from locoman.model.robot import MobileManipulator, load_robot
 from locoman.sim.plants.mujoco_model import ContactSettings
 
@@ -29,7 +29,7 @@ from . import kinds
 from .clearance import check_start_clearance
 from .diagnostics import Diagnostics
 from .faults import Actuators, FaultLog, FaultySensors, HandJerk, PlatformFaults
-from .feasibility import check_jump, check_manipulability, check_path
+from .feasibility import check_feasible, start_of_path
 from .loop import Loop
 from .operator import PathOperator
 from .operator_spring import OperatorSpring
@@ -157,37 +157,6 @@ class Parts:
     path: OperatorPath
     loop: Loop
     initial: np.ndarray
-
-
-def start_of_path(robot: MobileManipulator, reference: ReferencePoint, tip: str) -> np.ndarray:
-    """Return the world position of the path's frame with the platform at the origin, heading
-    +X, and the arm at its preferred configuration [m]."""
-    frame = robot.ee_frame_id if tip == "ee" else robot.guided_frame_id
-    q = arm_configuration(robot, reference.arm_configuration)
-    return robot.frame_placement(q, frame).translation.copy()
-
-
-def check_feasible(scenario: Scenario, robot, reference, path, duration: float) -> None:
-    """Return None if the arm can follow ``path`` for ``duration`` [s], its hand jumps too
-    (the scenario's, or one the path carries as a :class:`HandJerk`).
-
-    :raises TrajectoryError: out of reach or too fast (:mod:`locoman.sim.feasibility`).
-    :raises SingularityError: the arm cannot move its guided point at all.
-    """
-    from locoman.model.workspace import workspace
-
-    check_manipulability(robot, reference)
-    frame = scenario.tip_frame_id(robot)
-    space = workspace(robot, frame, arm_configuration(robot, reference.arm_configuration))
-    jumps = []
-    while isinstance(path, HandJerk):  # a jump is a fault on purpose, not a path's speed
-        jumps.append(path.offset)
-        path = path.path
-    if scenario.faults.hand_jump is not None:
-        jumps.append(np.array([*scenario.faults.hand_jump[1:], 0.0]))
-    check_path(path, space, duration, scenario.loop.period)
-    for jump in jumps:
-        check_jump(jump, space)
 
 
 def build(

@@ -3,7 +3,8 @@
 
 from locoman.sim.kinds import ApplicationKind
 
-from .command import RUN_OPTIONS, add_carry_arguments, cmd_carry
+from .choices import RUN_OPTIONS
+from .command import add_carry_arguments, cmd_carry
 
 
 def _run_options(options):

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from locoman.applications.carry.choices import CARRY_PATHS, OBJECTS, RUN_OPTIONS, SLAVE_PLATFORMS
 from locoman.applications.options import (
     add_robot_options,
     add_run_options,
@@ -19,20 +20,6 @@ _KEYS = (
     "slave_min_manipulability_ratio", "master_min_manipulability_ratio",
     "slave_max_tracking_error_m", "grasp_force_max_n", "dropped",
 )  # fmt: skip
-
-
-CARRY_PATHS = ("line", "slant", "curve")
-SLAVE_PLATFORMS = ("held", "fixed_velocity", "paper")
-OBJECTS = ("bar", "box")
-"""The master's paths, the slave's platforms and the objects (the library's
-:data:`~locoman.applications.carry.scenario.CARRY_PATHS`, ``SLAVE_PLATFORMS`` and
-:data:`~locoman.applications.carry.world.OBJECTS`, named here so that building the parser
-imports no numerical library; a test keeps them equal)."""
-RUN_OPTIONS = (
-    "omega_n", "zeta", "odometry", "window", "degree", "noise", "drop", "seed",
-    "arm_damping", "friction", "physics_step", "operator_stiffness", "operator_damping",
-)  # fmt: skip
-"""The run options a carrying run honours (both robots, their MuJoCo world)."""
 
 
 def _arms(text: str) -> tuple[str, ...]:

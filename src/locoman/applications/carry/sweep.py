@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from locoman.applications.carry.command import CARRY_PATHS, OBJECTS, RUN_OPTIONS, SLAVE_PLATFORMS
+from locoman.applications.carry.choices import CARRY_PATHS, OBJECTS, RUN_OPTIONS, SLAVE_PLATFORMS
 from locoman.sim.option_table import BY_NAME, Option
 from locoman.sweep.applications import SweepApplication
 

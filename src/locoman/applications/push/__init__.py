@@ -3,7 +3,8 @@ platform follows (``locoman push``)."""
 
 from locoman.sim.kinds import ApplicationKind
 
-from .command import RUN_OPTIONS, add_push_arguments, cmd_push
+from .choices import RUN_OPTIONS
+from .command import add_push_arguments, cmd_push
 
 
 def _run_options(options):

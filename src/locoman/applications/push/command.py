@@ -11,22 +11,12 @@ from locoman.applications.options import (
     load_robot_of,
     run_values,
 )
-
-SURFACES = ("away", "towards", "sideways", "curve")
-"""The plate's paths (:data:`locoman.applications.push.surface_path.SURFACES`, named here
-so that building the parser imports no numerical library; a test keeps the two equal)."""
+from locoman.applications.push.choices import RUN_OPTIONS, SURFACES
 
 _SHOWN = (
     "contact_time_fraction", "force_error_rms_n", "force_error_max_n", "min_manipulability_ratio",
     "mean_manipulability_ratio", "push_tracking_error_max_m", "min_joint_limit_margin_rad",
 )  # fmt: skip
-
-
-RUN_OPTIONS = (
-    "delay", "omega_n", "zeta", "odometry", "window", "degree", "noise", "drop", "seed",
-    "arm_damping", "friction", "physics_step", "solver",
-)  # fmt: skip
-"""The run options a push run honours (on its MuJoCo plant, with either controller)."""
 
 
 def settings_from_args(args: argparse.Namespace):

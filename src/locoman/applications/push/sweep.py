@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from locoman.applications.push.command import RUN_OPTIONS, SURFACES
+from locoman.applications.push.choices import RUN_OPTIONS, SURFACES
 from locoman.sim.option_table import BY_NAME, Option
 from locoman.sweep.applications import SweepApplication
 
