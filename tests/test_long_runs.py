@@ -36,8 +36,8 @@ def _soak(scenario, arm: str, tip: str, seed: int, warm_up: float, record_proper
         summary_only=True,
     )
     assert warm.finite
-    # build() checks the whole hour of path up front (reach, speed) on arrays of its samples:
-    # that transient peak comes before the run; the run itself must not grow
+    # build() checks the whole hour of path up front (reach, speed), in blocks of samples
+    # (tests/test_workspace.py keeps that to a few MB); the run itself must not grow
     parts = build(
         scenario,
         robot=robot,

@@ -103,6 +103,31 @@ def test_a_path_just_beyond_a_limit_is_refused(times, points, words):
         check_path(_csv(times, points), SPACE, times[-1], 0.01)
 
 
+def test_a_step_across_a_block_of_samples_is_found_at_its_time():
+    """The path is checked in blocks of samples: a step between two blocks (at 655.35 s at
+    0.01 s, the 65 536th sample) and a height past the reach in a later block are found
+    at their own times."""
+    stay = [0.7, 0, 0.4]
+    step = _csv([0, 655.35, 655.36, 700], [stay, stay, [0.7, 0.0101, 0.4], [0.7, 0.0101, 0.4]])
+    with pytest.raises(TrajectoryError, match="moves at 1.01 m/s at t = 655.35 s"):
+        check_path(step, SPACE, 700.0, 0.01)
+    high = _csv([0, 900, 901, 1000], [stay, stay, [0.7, 0, 0.95], [0.7, 0, 0.95]])
+    with pytest.raises(TrajectoryError, match="height z = 0.950 m at t = 901.00 s"):
+        check_path(high, SPACE, 1000.0, 0.01)
+
+
+def test_checking_an_hour_of_path_takes_a_few_megabytes():
+    """An hour at 1 ms is 3.6 million samples, 86 MB as one array of positions."""
+    import tracemalloc
+
+    path = line_path((0.6, 0.0, 0.4), speed=0.1, duration=3600.0)
+    tracemalloc.start()
+    check_path(path, SPACE, 3600.0, 0.001)
+    peak = tracemalloc.get_traced_memory()[1]
+    tracemalloc.stop()
+    assert peak < 20e6, peak
+
+
 def test_a_hand_jump_longer_than_the_reach_is_refused():
     check_jump(np.array([0.3, 0.4, 0.0]), SPACE)
     with pytest.raises(TrajectoryError, match="hand jump of 0.501 m"):

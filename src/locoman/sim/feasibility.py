@@ -30,6 +30,9 @@ from locoman.sim.paths import OperatorPath, make_path
 _MARGIN = 1e-3
 """Slack on the reach [m]."""
 
+_CHUNK = 65536
+"""Path samples checked at a time."""
+
 
 def _name(path: OperatorPath) -> str:
     source = getattr(path, "source", None)
@@ -51,24 +54,36 @@ def check_path(path: OperatorPath, space: Workspace, duration: float, period: fl
             f"{space.reach:.3f} m; start the path within reach (the hand's start is where the "
             "arm's guided point is at the start)"
         )
-    times = np.arange(int(np.floor(duration / period)) + 1) * period
-    points = path.position(times)
-    height = np.abs(points[:, 2] - space.base[2])
-    k = int(np.argmax(height))
-    if height[k] > space.reach + _MARGIN:
+    samples = int(np.floor(duration / period)) + 1
+    height_max, height_at, z_at = -1.0, 0.0, 0.0
+    speed_max, speed_at = -1.0, 0.0
+    previous = None
+    for first in range(0, samples, _CHUNK):  # an hour of path in a few MB, not hundreds
+        times = np.arange(first, min(first + _CHUNK, samples)) * period
+        points = path.position(times)
+        height = np.abs(points[:, 2] - space.base[2])
+        k = int(np.argmax(height))
+        if height[k] > height_max:
+            height_max, height_at, z_at = float(height[k]), float(times[k]), float(points[k, 2])
+        steps = points if previous is None else np.vstack([previous, points])
+        if len(steps) > 1:
+            speed = np.linalg.norm(np.diff(steps, axis=0), axis=1) / period
+            k = int(np.argmax(speed))
+            if speed[k] > speed_max:
+                speed_max = float(speed[k])
+                speed_at = float(times[k] if previous is None else (first + k - 1) * period)
+        previous = points[-1:]
+    if height_max > space.reach + _MARGIN:
         raise TrajectoryError(
-            f"{name} is at height z = {points[k, 2]:.3f} m at t = {times[k]:.2f} s, "
-            f"{height[k]:.3g} m from the arm's base height {space.base[2]:.3f} m; the arm "
+            f"{name} is at height z = {z_at:.3f} m at t = {height_at:.2f} s, "
+            f"{height_max:.3g} m from the arm's base height {space.base[2]:.3f} m; the arm "
             f"reaches at most {space.reach:.3f} m"
         )
-    if len(times) > 1:
-        speed = np.linalg.norm(np.diff(points, axis=0), axis=1) / period
-        k = int(np.argmax(speed))
-        if speed[k] > space.top_speed * (1.0 + 1e-9):
-            raise TrajectoryError(
-                f"{name} moves at {speed[k]:.3g} m/s at t = {times[k]:.2f} s, faster than "
-                f"the platform's top speed {space.top_speed:.3g} m/s; slow the path down"
-            )
+    if speed_max > space.top_speed * (1.0 + 1e-9):
+        raise TrajectoryError(
+            f"{name} moves at {speed_max:.3g} m/s at t = {speed_at:.2f} s, faster than "
+            f"the platform's top speed {space.top_speed:.3g} m/s; slow the path down"
+        )
 
 
 def check_jump(jump: np.ndarray, space: Workspace) -> None:
