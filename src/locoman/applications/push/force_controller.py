@@ -237,14 +237,24 @@ class ForceController:
         return torques, self.diagnostics(force)
 
     def _posture(self, q: np.ndarray, rate: np.ndarray) -> np.ndarray:
-        r"""Return the posture torques
-        :math:`(I - J^T J^{+T})\,M_{arm}(-\omega_p^2 (q - q^*) - 2\omega_p\dot q)`: a
-        critically damped return to the preferred joints that puts no force at the tip."""
+        r"""Return the posture torques :math:`N^T \tau_0`,
+        :math:`\tau_0 = M_{arm}(-\omega_p^2 (q - q^*) - 2\omega_p\dot q)`: a critically damped
+        return to the preferred joints that accelerates the tip not at all.
+
+        :math:`N^T = I - J^T \bar J^T`, :math:`\bar J = M^{-1} J^T (J M^{-1} J^T)^{-1}`
+        (the dynamically consistent projector: :math:`J M^{-1} N^T = 0`).  The plain one,
+        :math:`I - J^T J^{+T}`, leaves torques that accelerate the tip through
+        :math:`M^{-1}`: on TIAGo, whose wrist roll weighs 1e-5 kg m^2 beside a torso of
+        18 kg, they shook the wrist off the plate within 0.3 s.
+        """
         robot, w = self.robot, self.settings.posture_frequency
-        mass = pin.crba(robot.model, self.data, self._q)[np.ix_(robot.arm_v, robot.arm_v)]
+        mass = pin.crba(robot.model, self.data, self._q)
+        mass = (np.triu(mass) + np.triu(mass, 1).T)[np.ix_(robot.arm_v, robot.arm_v)]
         wanted = mass @ (-(w**2) * (q - self.posture) - 2.0 * w * rate)
         jac = self.jacobian
-        return wanted - jac.T @ (np.linalg.pinv(jac.T) @ wanted)
+        inverse_jt = np.linalg.solve(mass, jac.T)  # M^-1 J^T
+        consistent = inverse_jt @ np.linalg.pinv(jac @ inverse_jt)  # J-bar
+        return wanted - jac.T @ (consistent.T @ wanted)
 
     def diagnostics(self, force: np.ndarray) -> dict:
         """Return the law's view of the contact for the record."""
