@@ -97,6 +97,20 @@ def test_wheel_track_from_a_package_mesh_next_to_the_file(tmp_path):
     assert_close(2 * robot.constraints.half_track, 2 * (B + W), 1e-7, "track from the mesh")
 
 
+def test_a_mesh_changed_on_disk_is_read_again(tmp_path):
+    """Meshes are read once per process; a file written again (a user's edited wheel) is
+    read again, not served from the first reading."""
+    import os
+
+    mesh = tmp_path / "quirkbot_meshes" / "meshes" / "wheel.stl"
+    write_wheel_stl(mesh)
+    assert_close(load(tmp_path, wheel_geometry="mesh").wheel_radius, R, 1e-7, "first")
+    write_wheel_stl(mesh, radius=1.5 * R)
+    later = mesh.stat().st_mtime + 2.0  # past the file system's clock resolution
+    os.utime(mesh, (later, later))
+    assert_close(load(tmp_path, wheel_geometry="mesh").wheel_radius, 1.5 * R, 1e-7, "edited")
+
+
 def _wheel_meshes(folder):
     write_wheel_stl(folder / "quirkbot_meshes" / "meshes" / "wheel.stl")
     # a block whose corners lie at sqrt(2) R: the largest radius, but not a tread

@@ -19,6 +19,7 @@ from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import coal
 import pinocchio as pin
 
 from locoman.errors import ModelError, PackageError
@@ -213,6 +214,15 @@ def _gist(lines: list[str]) -> str:
     return "; ".join(kept)
 
 
+_COLLISION_MESHES = coal.CachedMeshLoader()
+"""Collision meshes, read once per process (a file read again if it changed on disk), with
+the bounding volumes Coal's distances use."""
+_VISUAL_MESHES = coal.CachedMeshLoader(coal.BV_OBB)
+"""Visual meshes, read once per process: drawn and measured (their vertices), never given to
+a distance query, so their bounding-volume tree is the cheapest one Python can still read
+(2.3x faster to build than the default for Vega's 290 000 visual vertices)."""
+
+
 def parse_models(
     description: Description, root_joint: pin.JointModel | None = None
 ) -> tuple[pin.Model, pin.GeometryModel, pin.GeometryModel]:
@@ -227,8 +237,12 @@ def parse_models(
                 model = pin.buildModelFromXML(xml)
             else:
                 model = pin.buildModelFromXML(xml, root_joint)
-            collision = pin.buildGeomFromUrdfString(model, xml, pin.GeometryType.COLLISION)
-            visual = pin.buildGeomFromUrdfString(model, xml, pin.GeometryType.VISUAL)
+            collision = pin.buildGeomFromUrdfString(
+                model, xml, pin.GeometryType.COLLISION, mesh_loader=_COLLISION_MESHES
+            )
+            visual = pin.buildGeomFromUrdfString(
+                model, xml, pin.GeometryType.VISUAL, mesh_loader=_VISUAL_MESHES
+            )
     except (ValueError, RuntimeError) as exc:
         gist = _gist(lines) or " ".join(str(exc).split()) or type(exc).__name__
         raise ModelError(
