@@ -18,6 +18,7 @@ platform instead: spinning does not move it.
 
 from __future__ import annotations
 
+import warnings
 import xml.etree.ElementTree as ET
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -121,6 +122,7 @@ class CollisionModel:
             # Coal's default GJK tolerance (1e-6 m) makes the distance between two cylinders
             # noisy at the scale of one control period's motion
             request.gjk_tolerance = GJK_TOLERANCE
+            _without_cached_guess(request)
         self.pairs = [Pair(i, a, b, kind, k) for i, (a, b, kind, k) in enumerate(pairs)]
         self._radius, center = _bounds(geometry)
         objects = geometry.geometryObjects
@@ -221,6 +223,16 @@ class CollisionModel:
             d = self.distance(position).min_distance
             best[pair.kind] = min(best[pair.kind], d)
         return best[0], best[1]
+
+
+def _without_cached_guess(request: coal.DistanceRequest) -> None:
+    """Start GJK from its default guess at every call: with the guess cached from the last
+    call (Pinocchio's default), witness points on touching flat faces (a set, not a point)
+    depend on which calls came before, by millimetres; the distance itself does not."""
+    with warnings.catch_warnings():  # the switch Coal 3.0 reads (deprecated in favour of the guess)
+        warnings.simplefilter("ignore", DeprecationWarning)
+        request.enable_cached_gjk_guess = False
+    request.gjk_initial_guess = coal.GJKInitialGuess.DefaultGuess
 
 
 def _bounds(geometry: pin.GeometryModel) -> tuple[np.ndarray, np.ndarray]:

@@ -20,8 +20,9 @@ import pinocchio as pin
 from qpsolvers import Problem
 
 from . import kernels as k
+from .compiled_collision import compiled_collision
 from .in_place import EQUALITY, InPlaceQp
-from .limits import JointHold, PositionLimit, TorqueLimit, VelocityLimit
+from .limits import CollisionLimit, JointHold, PositionLimit, TorqueLimit, VelocityLimit
 from .limits.limit import Limit
 from .state import WholeBodyState
 from .tasks import FrameTask, ManipulabilityTask, PostureTask, ReferencePointTask, YawDampingTask
@@ -30,19 +31,23 @@ from .tasks.task import Task
 _LWA = pin.LOCAL_WORLD_ALIGNED
 _weight = attrgetter("weight")
 _TASKS = (FrameTask, ManipulabilityTask, PostureTask, ReferencePointTask, YawDampingTask)
-_LIMITS = (JointHold, PositionLimit, TorqueLimit, VelocityLimit)
+_LIMITS = (CollisionLimit, JointHold, PositionLimit, TorqueLimit, VelocityLimit)
 
 
 def compilable(tasks: Sequence[Task], limits: Sequence[Limit]) -> bool:
     """Return True if the kernel covers every active task and every limit (one task of each
-    class at most; a manipulability task on at most 3 task rows)."""
+    class at most; a manipulability task on at most 3 task rows; one collision limit at
+    most, after the torque limits: its rows come last)."""
     active = [task for task in tasks if task.weight != 0.0]
     kinds = [type(task) for task in active]
     if any(kind not in _TASKS for kind in kinds) or len(set(kinds)) != len(kinds):
         return False
     if any(isinstance(t, ManipulabilityTask) and len(t.rows) > 3 for t in active):
         return False
-    return all(type(limit) in _LIMITS for limit in limits)
+    if not all(type(limit) in _LIMITS for limit in limits):
+        return False
+    kinds = [type(limit) for limit in limits if type(limit) in (CollisionLimit, TorqueLimit)]
+    return CollisionLimit not in kinds or kinds.index(CollisionLimit) == len(kinds) - 1
 
 
 class _Packer:
@@ -88,6 +93,9 @@ class CompiledQp:
         self.n_equalities = layout.n_equalities
         self._blocks = [len(rows) for rows, _, _ in layout._inequalities]
         self._rows = len(layout.C)
+        collision = [x for x in self.limits if isinstance(x, CollisionLimit)]
+        self.collision = compiled_collision(state, collision[0]) if collision else None
+        """The collision limit's rows (None without one), the last rows of C."""
         self.layout()
 
     def layout(self) -> None:
@@ -117,6 +125,10 @@ class CompiledQp:
         self.reduced_mass, self.reduced_bias = views[5].reshape(nx, nx), views[6]
         self.sense = np.zeros(nx + nc, dtype=np.int32)
         self.sense[nx : nx + self.n_equalities] = EQUALITY
+        if self.collision is not None:
+            n = self.collision.limit.settings.max_rows
+            self._collision_rows = self.C[nc - n :], self.lower[nx + nc - n :]
+            self.upper[nx + nc - n :] = np.inf
 
     def _pack_tasks(self, pack: _Packer, active: dict) -> int:
         """Pack the active tasks; return the number of stacked task rows."""
@@ -204,7 +216,11 @@ class CompiledQp:
         take this step (a task without a target, a task the kernel does not cover switched
         on, or the manipulability gradient near a singular configuration)."""
         inputs = self.inputs(q, v)
-        return inputs is not None and k.assemble(*inputs) == 0
+        if inputs is None or k.assemble(*inputs) != 0:
+            return False
+        if self.collision is not None:
+            self.collision.update(self.state, *self._collision_rows)
+        return True
 
     def inputs(self, q: np.ndarray, v: np.ndarray) -> tuple | None:
         """Run Pinocchio at (q, v); return the arguments of :func:`kernels.assemble`, or None
@@ -257,10 +273,13 @@ class CompiledQp:
         nx, neq = self.nx, self.n_equalities
         upper, lower = self.upper[nx:], self.lower[nx:]
         G, h, start = [], [], neq
-        for n in self._blocks:
+        for n in self._blocks:  # the infinite sides left out, as build_qp does
             rows = self.C[start : start + n]
-            G += [rows, -rows]
-            h += [upper[start : start + n], -lower[start : start + n]]
+            for matrix, side in ((rows, upper[start : start + n]),
+                                 (-rows, -lower[start : start + n])):  # fmt: skip
+                finite = np.isfinite(side)
+                G.append(matrix[finite])
+                h.append(side[finite])
             start += n
         return Problem(
             self.H.copy(), self.f.copy(),
@@ -282,4 +301,7 @@ def compile_qp(
 
     if not (compiled_enabled() and compilable(tasks, limits)):
         return None
-    return CompiledQp(state, tasks, limits, regularization)
+    qp = CompiledQp(state, tasks, limits, regularization)
+    if qp.collision is None and any(isinstance(x, CollisionLimit) for x in limits):
+        return None  # a tree the collision kernel does not walk
+    return qp
