@@ -154,7 +154,7 @@ def run_benchmarks(repeats: int = 2000, compile_time: bool = True) -> dict:
         results["qp"] = "not available"
     else:
         results.update(bench_qp_step(arm="puma", repeats=repeats))
-        from .qp_step import bench_obstacle_step
+        from .obstacle_step import bench_obstacle_step
 
         results.update(bench_obstacle_step(arm="puma", repeats=repeats))
     results.update(derived_keys(results))

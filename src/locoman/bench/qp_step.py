@@ -25,7 +25,6 @@ from locoman.control.qp.builder import build_controller
 from locoman.control.qp.in_place import InPlaceQp
 from locoman.control.qp.settings import QpSettings
 from locoman.control.qp.solvers import DaqpBackend, make_solver
-from locoman.model.obstacles import Obstacle
 from locoman.model.reference import reference_point
 from locoman.model.robot import load_robot
 
@@ -218,78 +217,3 @@ def _cold_iterations(copies: list) -> float:
     cold = DaqpBackend(warm_start=False)
     counts = [cold.solve_in_place(qp).extras["iterations"] for qp in copies]
     return float(np.mean(counts))
-
-
-def ring_of_pillars(count: int, radius: float = 1.2) -> tuple[Obstacle, ...]:
-    """Return ``count`` pillars (0.1 m radius, 1.2 m tall) on a ring about the origin [m]."""
-    angles = 2.0 * math.pi * np.arange(count) / max(count, 1)
-    return tuple(
-        Obstacle("cylinder", (radius * math.cos(a), radius * math.sin(a), 0.6), (0.1, 1.2))
-        for a in angles
-    )
-
-
-def bench_obstacle_step(
-    arm: str = "puma", counts: tuple[int, ...] = (0, 5, 20), repeats: int = 1000,
-    states: int = 200, seed: int = 0,
-) -> dict:  # fmt: skip
-    """Return the QP step's median time with 0, 5 and 20 obstacles, its ratio to the step
-    without, and each as a multiple of ``computeAllTerms`` timed in the same passes.
-
-    The pillars stand on a ring of 1.2 m about the origin; the states of
-    :func:`bench_qp_step`'s cycle move the platform by up to 0.5 m, so some pillars come
-    within the collision limit's influence distance and get rows.  The collision limit is
-    Python, so a step with obstacles runs the Python path: the ratios are given against
-    the step without obstacles on that path (``_over_python``) and on the compiled path
-    the controller takes without obstacles (``_over_0``).
-    """
-    robot = load_robot(arm)
-    reference = reference_point(robot)
-    controllers = {str(n): build_controller(robot, reference, QpSettings(), 0.01,
-                                            ring_of_pillars(n)) for n in counts}  # fmt: skip
-    python = controllers["python"] = build_controller(robot, reference, QpSettings(), 0.01)
-    python.compiled = None
-    samples = _samples(robot, reference, python.state, states, seed)
-    python.state.update(*samples[0])
-    p = python.state.frame_position(robot.ee_frame_id).copy()
-    for controller in controllers.values():
-        controller.task("platform").set_target(np.array([0.2, -0.1]))
-        controller.task("end_effector").set_target(p + 0.01, np.array([0.1, 0.0, 0.0]), np.zeros(3))
-    timed, rows = _time_obstacle_steps(controllers, samples, repeats)
-    model_us = 1e6 * float(np.median(timed["model"]))
-    step = {name: 1e6 * float(np.median(timed[name])) for name in controllers}
-    result = {"obstacle_bench_arm": arm, "obstacle_compute_all_terms_us": model_us,
-              "qp_step_0_obstacles_python_us": step["python"]}  # fmt: skip
-    for n in counts:
-        us = step[str(n)]
-        result[f"qp_step_{n}_obstacles_us"] = us
-        result[f"qp_step_{n}_obstacles_over_0"] = us / step[str(counts[0])]
-        result[f"qp_step_{n}_obstacles_over_python"] = us / step["python"]
-        result[f"qp_step_{n}_obstacles_over_cat"] = us / model_us
-        result[f"collision_rows_{n}_obstacles_mean"] = rows[str(n)] / len(timed[str(n)])
-    return result
-
-
-def _time_obstacle_steps(controllers: dict, samples, repeats: int) -> tuple[dict, dict]:
-    """Return each controller's step times [s] (and computeAllTerms') interleaved over the
-    cycle, and the collision rows each used; a first pass warms up."""
-    first = next(iter(controllers.values()))
-    model, data = first.state.model, first.state.model.createData()
-    clock = time.perf_counter
-    timed: dict = {name: [] for name in controllers}
-    timed["model"] = []
-    rows = dict.fromkeys(controllers, 0)
-    for block in range(1 + math.ceil(repeats / len(samples))):
-        for q, v in samples:
-            for name, controller in controllers.items():
-                t0 = clock()
-                controller.step(q, v)
-                if block:
-                    timed[name].append(clock() - t0)
-                    limit = controller.limits.get("collision")
-                    rows[name] += len(limit.last_pairs) if limit is not None else 0
-            t0 = clock()
-            pin.computeAllTerms(model, data, q, v)
-            if block:
-                timed["model"].append(clock() - t0)
-    return timed, rows

@@ -74,9 +74,14 @@ def _placements(q, joints, frames, rotations, origins):
                 c, s = math.cos(q[iq]), math.sin(q[iq])
                 a0, a1, a2 = f[12], f[13], f[14]
             t = 1.0 - c  # Rodrigues: c I + s [a]x + (1 - c) a a^T
-            motion[0, 0], motion[0, 1], motion[0, 2] = c + t * a0 * a0, t * a0 * a1 - s * a2, t * a0 * a2 + s * a1
-            motion[1, 0], motion[1, 1], motion[1, 2] = t * a1 * a0 + s * a2, c + t * a1 * a1, t * a1 * a2 - s * a0
-            motion[2, 0], motion[2, 1], motion[2, 2] = t * a2 * a0 - s * a1, t * a2 * a1 + s * a0, c + t * a2 * a2
+            motion[0, 0], motion[1, 1], motion[2, 2] = (
+                c + t * a0 * a0,
+                c + t * a1 * a1,
+                c + t * a2 * a2,
+            )
+            motion[0, 1], motion[1, 0] = t * a0 * a1 - s * a2, t * a0 * a1 + s * a2
+            motion[0, 2], motion[2, 0] = t * a0 * a2 + s * a1, t * a0 * a2 - s * a1
+            motion[1, 2], motion[2, 1] = t * a1 * a2 - s * a0, t * a1 * a2 + s * a0
         for i in range(3):
             offset[i] = f[9 + i]
             for j in range(3):
@@ -155,7 +160,7 @@ def _obstacle_boxes(shapes, t, axes, centers, halves):
         for i in range(3):
             centers[o, i] = shape[1 + i] + t * shape[4 + i]
         if shape[0] == 0.0:
-            halves[o, 0], halves[o, 1], halves[o, 2] = 0.5 * shape[7], 0.5 * shape[8], 0.5 * shape[9]
+            halves[o] = 0.5 * shape[7:10]
         elif shape[0] == 1.0:
             halves[o, 0], halves[o, 1], halves[o, 2] = shape[7], shape[7], 0.5 * shape[8]
         else:
@@ -193,13 +198,13 @@ def candidates(q, t, ints, floats, out):
     _obstacle_boxes(shapes, t, obstacle_axes, obstacle_centers, obstacle_halves)
     # one sphere about the root's origin holds every geometry: an obstacle farther than the
     # influence distance from it needs none of its pairs looked at
-    reach = 0.0
+    extent = 0.0
     for g in range(ng):
-        x, y, z = centers[g, 0] - origins[0, 0], centers[g, 1] - origins[0, 1], centers[g, 2] - origins[0, 2]
-        reach = max(reach, math.sqrt(x * x + y * y + z * z) + boxes[g, 15])
+        x, y, z = centers[g] - origins[0]
+        extent = max(extent, math.sqrt(x * x + y * y + z * z) + boxes[g, 15])
     near = np.empty(no, dtype=np.bool_)
     for o in range(no):
-        near[o] = _to_obstacle(origins[0], shapes[o], t) - reach < floats[ints[F_REACH]] + SLACK
+        near[o] = _to_obstacle(origins[0], shapes[o], t) - extent < floats[ints[F_REACH]] + SLACK
     count = 0
     cross = np.empty((3, 3))  # cross[i, j] = a_i . b_j of the pair's boxes
     for p in range(npairs):
@@ -210,15 +215,17 @@ def candidates(q, t, ints, floats, out):
                 continue
             bound = _to_obstacle(centers[a], shapes[b], t) - boxes[a, 15]
             if bound < reach:
-                bound = max(bound, _sat_gap(axes[a], centers[a], boxes[a, 12:15], obstacle_axes[b],
-                                            obstacle_centers[b], obstacle_halves[b], cross))  # fmt: skip
+                gap = _sat_gap(axes[a], centers[a], boxes[a, 12:15], obstacle_axes[b],
+                               obstacle_centers[b], obstacle_halves[b], cross)  # fmt: skip
+                bound = max(bound, gap)
         else:
             x, y = centers[a, 0] - centers[b, 0], centers[a, 1] - centers[b, 1]
             z = centers[a, 2] - centers[b, 2]
             bound = math.sqrt(x * x + y * y + z * z) - boxes[a, 15] - boxes[b, 15]
             if bound < reach:
-                bound = max(bound, _sat_gap(axes[a], centers[a], boxes[a, 12:15], axes[b],
-                                            centers[b], boxes[b, 12:15], cross))  # fmt: skip
+                gap = _sat_gap(axes[a], centers[a], boxes[a, 12:15], axes[b], centers[b],
+                               boxes[b, 12:15], cross)  # fmt: skip
+                bound = max(bound, gap)
         if bound < reach:
             out[count] = p
             count += 1

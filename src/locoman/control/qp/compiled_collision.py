@@ -88,7 +88,7 @@ def _shapes(limit: CollisionLimit) -> np.ndarray:
 
 
 def _pack(parts: dict) -> tuple[np.ndarray, np.ndarray]:
-    """Return the kernels' ``ints`` and ``floats``: the header (counts, offsets), then the tables."""
+    """Return the kernels' ``ints`` and ``floats``: a header (counts, offsets), the tables."""
     ints, floats = [0] * ck.HEADER, []
     for slot, count in parts["counts"].items():
         ints[slot] = count
@@ -139,6 +139,8 @@ class CompiledCollision:
         self._index = [p.index for p in pairs]
         self._J, self._dJ = state.data.J, state.data.dJ  # views Pinocchio rewrites in place
         self._S = state.S
+        self.coal_calls = 0
+        """The pairs the broad phase could not rule out at the last step (Coal's calls)."""
         self._candidates = np.empty(len(pairs), dtype=np.int64)
         self._found = np.empty(len(pairs), dtype=np.int64)
         self._close = np.empty((len(pairs), 10))
@@ -148,7 +150,9 @@ class CompiledCollision:
         """Rewrite the limit's rows ``C`` and lower bounds for the state's (q, v), updated by
         the same step; return the number of rows in use (the others are inactive)."""
         limit, collisions = self.limit, self.limit.collisions
-        n = ck.candidates(state.q, limit.time, self.ints, self.floats, self._candidates)
+        n = self.coal_calls = ck.candidates(
+            state.q, limit.time, self.ints, self.floats, self._candidates
+        )
         count = 0
         if n:
             collisions.place(state.data, limit.time)
