@@ -72,7 +72,6 @@ def check_kinds(scenario) -> None:
         fit (the plants that would), an option a kind does not take (named).
     """
     from locoman.sim.option_table import check_scenario_accepted
-    from locoman.sim.scenario import Scenario
 
     plant = kinds.plant_kind(scenario.plant.kind)
     controller = kinds.controller_kind(scenario.controller.kind)
@@ -85,7 +84,7 @@ def check_kinds(scenario) -> None:
             f"{why}: the {controller.name} controller cannot run on the {plant.name} plant "
             f"with the {operator.name} operator{instead}"
         )
-    check_scenario_accepted(scenario, Scenario())
+    check_scenario_accepted(scenario, type(scenario)())  # its defaults
 
 
 def make_plant(scenario, robot, reference):
@@ -155,16 +154,38 @@ def _qp(scenario, robot, reference):
     from locoman.model.reference import MAX_TURN_RATE, sideways_turn_rate
 
     settings = scenario.controller
-    if sideways_turn_rate(robot, reference.position_platform, scenario.speed) > MAX_TURN_RATE:
+    sideways = sideways_turn_rate(robot, reference.position_platform, scenario.speed)
+    if sideways > MAX_TURN_RATE:
         # P_r's task would spin the platform (as the paper's law would): the end effector's
-        # task alone drives the robot, and a yaw damping keeps the heading steady
+        # task alone drives the robot, and the yaw task turns the platform with the path
         weights = settings.qp.weights
         weights = replace(weights, platform=0.0, yaw_damping=max(weights.yaw_damping, 1.0))
         settings = replace(settings, qp=replace(settings.qp, weights=weights))
+    settings = replace(settings, qp=rated_wheels(settings.qp, robot, scenario.plant))
     return QpController(
         robot, reference, settings, scenario.estimator, scenario.loop.period,
         scenario.faults.link, scenario.obstacles, told_target=not _pulls(scenario),
+        turn_with_path=sideways > MAX_TURN_RATE,
     )  # fmt: skip
+
+
+def rated_wheels(qp, robot, plant):
+    """Return the QP settings ``qp`` with the wheel torque bound of the plant's wheel motors
+    when none is set.
+
+    Every plant the QP drives has motors (it needs arm motors); a QP that is not told their
+    stall torque asks for what they cannot give (hundreds of N m for a step of the hand),
+    and the motors deliver only their line: the wheels spin against the floor while the
+    arm moves as if they had not.
+    """
+    from dataclasses import replace
+
+    from locoman.sim.plants.motors import motor_ratings
+
+    if qp.wheel_torque_limit is not None:
+        return qp
+    stall = motor_ratings(robot, plant.wheel_torque_limit).stall_torque[:2]
+    return replace(qp, wheel_torque_limit=float(stall.min()))
 
 
 def _describe_qp(scenario, controller) -> dict:
