@@ -67,3 +67,22 @@ def load_robot_of(args: argparse.Namespace):
         args.arm, args.robot, args.ee, args.wheels, args.lock,
         parse_package_dirs(args.package_dir),
     )  # fmt: skip
+
+
+def _obstacle(text: str):
+    from locoman.errors import ParameterError
+    from locoman.model.obstacles import parse_obstacle
+
+    try:
+        return parse_obstacle(text)
+    except ParameterError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
+def add_obstacle_option(parser: argparse.ArgumentParser) -> None:
+    """Add ``--obstacle`` (repeatable, as ``simulate``'s) to ``parser``."""
+    parser.add_argument(
+        "--obstacle", action="append", type=_obstacle, default=[], metavar="SHAPE:NUMBERS",
+        help="an obstacle, repeatable: box:X,Y,Z,SX,SY,SZ[,YAW_DEG], cylinder:X,Y,Z,R,H, "
+        "sphere:X,Y,Z,R or wall:X1,Y1,X2,Y2,H[,T] [m]; append @VX,VY [m/s] to move it",
+    )  # fmt: skip

@@ -56,6 +56,8 @@ class QpController:
     :param told_target: the QP is told the hand's target (the operator's input device);
         False for an operator who holds the robot's hand, which has no device: the
         ``end_effector`` task is off (see the module docstring).
+    :param partners: other robots in the world, moving obstacles whose geometry is placed
+        where they were last updated (:class:`~locoman.model.partner_geometry.PartnerGeometry`).
     """
 
     def __init__(
@@ -68,6 +70,7 @@ class QpController:
         link_faults: MeasurementFaults | None = None,
         obstacles: Sequence[Obstacle] = (),
         told_target: bool = True,
+        partners: Sequence = (),
     ) -> None:
         qp = settings.qp
         self.told_target = told_target
@@ -75,7 +78,7 @@ class QpController:
             qp = replace(qp, weights=replace(qp.weights, end_effector=0.0))
         check_start(robot, reference, qp, period)
         self.robot = robot
-        self.qp = build_controller(robot, reference, qp, period, obstacles)
+        self.qp = build_controller(robot, reference, qp, period, obstacles, partners)
         self._collision = self.qp.limits.get("collision")
         self.estimator = HandEstimator(robot, estimator, period, link_faults)
         self.odometry = make_odometry(estimator.odometry, robot.constraints)

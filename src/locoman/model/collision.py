@@ -32,8 +32,8 @@ from locoman.errors import ModelError
 from .obstacle_bounds import ObstacleBounds
 from .obstacles import Obstacle
 
-OBSTACLE, SELF = 0, 1
-"""Kinds of pair: robot-obstacle, robot-robot."""
+OBSTACLE, SELF, PARTNER = 0, 1, 2
+"""Kinds of pair: robot-obstacle, the robot's own links, the robot and another robot."""
 GJK_TOLERANCE = 1e-10
 """Coal's GJK tolerance on the distances [m]."""
 
@@ -77,6 +77,8 @@ class CollisionModel:
     :param preferred: the configuration q where self pairs closer than ``self_clearance``
         are left out (default: the neutral one).
     :param self_clearance: the distance [m] below which a self pair is left out there.
+    :param partners: other robots (:class:`~locoman.model.partner_geometry.PartnerGeometry`),
+        each a moving obstacle of its collision geometries, placed where it was last updated.
     """
 
     def __init__(
@@ -87,6 +89,7 @@ class CollisionModel:
         srdf: str | Path | None = None,
         preferred: np.ndarray | None = None,
         self_clearance: float = 0.0,
+        partners: Sequence = (),
     ) -> None:
         self.model = robot.model
         self.obstacles = tuple(obstacles)
@@ -114,6 +117,10 @@ class CollisionModel:
         if self_collision:
             disabled = _srdf_pairs(srdf) if srdf is not None else set()
             pairs += [(a, b, SELF, -1) for a, b in self._self_pairs(disabled)]
+        self.partners = tuple(partners)
+        self._partner_geometries = self._add_partners(geometry)
+        pairs += [(a, g, PARTNER, k) for k, (g, _, _) in enumerate(self._partner_geometries)
+                  for a in self.robot_geometries]  # fmt: skip
         for a, b, _, _ in pairs:
             geometry.addCollisionPair(pin.CollisionPair(a, b))
         self.data = pin.GeometryData(geometry)
@@ -123,6 +130,7 @@ class CollisionModel:
             request.gjk_tolerance = GJK_TOLERANCE
         self.pairs = [Pair(i, a, b, kind, k) for i, (a, b, kind, k) in enumerate(pairs)]
         self._radius, center = _bounds(geometry)
+        self._local_center = center
         objects = geometry.geometryObjects
         joints = [objects[g].parentJoint for g in self.robot_geometries]
         self._robot_centers = [  # per joint: its geometries and their centres in its frame
@@ -182,12 +190,32 @@ class CollisionModel:
         self._self_first = np.array([p.first for p in own], dtype=int)
         self._self_second = np.array([p.second for p in own], dtype=int)
         self._self_reach = self._radius[self._self_first] + self._radius[self._self_second]
+        theirs = [p for p in self.pairs if p.kind == PARTNER]
+        self._partner_first = np.array([p.first for p in theirs], dtype=int)
+        self._partner_second = np.array([p.obstacle for p in theirs], dtype=int)
+        self._partner_reach = (
+            self._radius[self._partner_first]
+            + self._radius[[self._partner_geometries[k][0] for k in self._partner_second]]
+        )
+
+    def _add_partners(self, geometry: pin.GeometryModel) -> list:
+        """Add each partner's geometries, fixed to the world (placed by :meth:`place`);
+        return (geometry index, partner, the geometry's index in the partner's model)."""
+        added = []
+        for partner in self.partners:
+            for index, obj in enumerate(partner.objects):
+                copy = pin.GeometryObject(f"{partner.name}/{obj.name}", 0, pin.SE3.Identity(),
+                                          obj.geometry.clone())  # fmt: skip
+                added.append((geometry.addGeometryObject(copy), partner, index))
+        return added
 
     def place(self, data: pin.Data, t: float = 0.0) -> None:
         """Place every geometry for the joint placements in ``data`` (``oMi``) at time ``t``."""
         pin.updateGeometryPlacements(self.model, data, self.geometry, self.data)
         for g, obstacle in self.moving:
             self.data.oMg[g] = obstacle_placement(obstacle, t)
+        for g, partner, index in self._partner_geometries:
+            self.data.oMg[g] = partner.placement(index)
         self._data, self._time = data, t
 
     def candidates(self, influence: float | np.ndarray) -> np.ndarray:
@@ -207,16 +235,31 @@ class CollisionModel:
         if len(self._self_first):
             between = centers[self._self_first] - centers[self._self_second]
             gaps.append(np.sqrt(np.einsum("ij,ij->i", between, between)) - self._self_reach)
+        if len(self._partner_first):
+            placed = self.data.oMg
+            theirs = np.array([placed[g].act(self._local_center[g]) for g, _, _ in
+                               self._partner_geometries])  # fmt: skip
+            between = centers[self._partner_first] - theirs[self._partner_second]
+            gaps.append(np.sqrt(np.einsum("ij,ij->i", between, between)) - self._partner_reach)
         return np.flatnonzero(np.concatenate(gaps) < influence)
 
     def distance(self, position: int) -> coal.DistanceResult:
         """Return Coal's result for the pair at ``position`` in :attr:`pairs` (after place)."""
         return pin.computeDistance(self.geometry, self.data, self.pairs[position].index)
 
+    def second_velocity(self, position: int, point) -> np.ndarray:
+        """Return the velocity [m/s] of the world point ``point`` [m] on the second geometry
+        of the obstacle or partner pair at ``position`` in :attr:`pairs`."""
+        pair = self.pairs[position]
+        if pair.kind == PARTNER:
+            _, partner, index = self._partner_geometries[pair.obstacle]
+            return partner.point_velocity(index, point)
+        return np.asarray(self.obstacles[pair.obstacle].velocity)
+
     def minimum_distances(self, data: pin.Data, t: float = 0.0) -> tuple[float, float]:
         """Return the smallest (robot-obstacle, self) distances [m] (inf without such pairs)."""
         self.place(data, t)
-        best = [np.inf, np.inf]
+        best = [np.inf, np.inf, np.inf]
         for position, pair in enumerate(self.pairs):
             d = self.distance(position).min_distance
             best[pair.kind] = min(best[pair.kind], d)

@@ -6,6 +6,7 @@ import argparse
 from pathlib import Path
 
 from locoman.applications.options import (
+    add_obstacle_option,
     add_robot_options,
     add_run_options,
     load_robot_of,
@@ -17,11 +18,16 @@ from locoman.outputs.flags import report_flags
 _KEYS = (
     "internal_force_max_n", "internal_force_rms_n", "object_pose_error_max_m",
     "slave_min_manipulability_ratio", "master_min_manipulability_ratio",
-    "slave_max_tracking_error_m", "grasp_force_max_n", "dropped",
+    "slave_max_tracking_error_m", "grasp_force_max_n", "dropped", "min_robot_distance_m",
+    "min_obstacle_distance_m", "collision_count", "mujoco_robot_contact_steps",
+    "mujoco_obstacle_contact_steps",
 )  # fmt: skip
 
 
 CARRY_PATHS = ("line", "slant", "curve")
+CONTROLLERS = ("paper", "qp")
+"""The platforms' controllers: the paper's law (blind to the partner and the obstacles) or
+the QP that keeps clear of both (docs/applications.md)."""
 SLAVE_PLATFORMS = ("held", "fixed_velocity", "paper")
 OBJECTS = ("bar", "box")
 """The master's paths, the slave's platforms and the objects (the library's
@@ -31,6 +37,7 @@ imports no numerical library; a test keeps them equal)."""
 RUN_OPTIONS = (
     "omega_n", "zeta", "odometry", "window", "degree", "noise", "drop", "seed",
     "arm_damping", "friction", "physics_step", "operator_stiffness", "operator_damping",
+    "scene",
 )  # fmt: skip
 """The run options a carrying run honours (both robots, their MuJoCo world)."""
 
@@ -50,6 +57,12 @@ def add_carry_arguments(carry: argparse.ArgumentParser) -> None:
     )
     add_robot_options(carry, "puma")
     add_run_options(carry, RUN_OPTIONS)
+    add_obstacle_option(carry)
+    carry.add_argument(
+        "--controller", choices=CONTROLLERS, default="paper",
+        help="the platforms' controller: the paper's law or the QP that avoids the partner "
+        "robot and the obstacles",
+    )  # fmt: skip
     carry.add_argument(
         "--slave", choices=SLAVE_PLATFORMS, default="paper",
         help="the slave's platform: held, fixed_velocity or the paper's law",
@@ -83,7 +96,7 @@ def cmd_carry(args: argparse.Namespace) -> int:
         **run_values(args, RUN_OPTIONS), "path": args.path, "slave": args.slave,
         "object": args.object, "mass": args.mass, "length": args.length, "arm": arms[0],
         "slave_arm": arms[1], "ee": args.ee, "speed": args.speed, "duration": args.duration,
-        "delay": args.delay,
+        "delay": args.delay, "controller": args.controller, "obstacles": tuple(args.obstacle),
     })  # fmt: skip
     check_record_size(scenario.duration, scenario.scenario.loop.period, "--duration")
     robots = None

@@ -111,4 +111,30 @@ def carry_flags(values: dict) -> list[str]:
     violation = values["max_joint_limit_violation_rad"]
     if violation > 1e-6:
         flags.append(f"a joint went past its limit by up to {violation:.3g} rad")
+    return flags + collision_flags(values)
+
+
+def collision_flags(values: dict) -> list[str]:
+    """Return the flags of a carrying run's collisions: locoman's distances, MuJoCo's
+    contacts, the QP's failures."""
+    flags = []
+    if values.get("collision_count", 0) > 0:
+        words = [f"robot-robot {values['min_robot_distance_m']:.3g} m"]
+        if values.get("min_obstacle_distance_m") is not None:
+            words.append(f"obstacle {values['min_obstacle_distance_m']:.3g} m")
+        flags.append(
+            f"the robots touched each other or an obstacle at {values['collision_count']} "
+            f"sample(s) (closest: {', '.join(words)})"
+        )
+    for what in ("robot", "obstacle"):
+        steps = values.get(f"mujoco_{what}_contact_steps", 0)
+        if steps > 0:
+            deepest = values[f"mujoco_{what}_max_penetration_m"]
+            whom = "each other" if what == "robot" else "an obstacle"
+            flags.append(
+                f"MuJoCo found the robots in contact with {whom} in {steps} physics step(s) "
+                f"(up to {deepest:.3g} m deep)"
+            )
+    if values.get("qp_failures", 0) > 0:
+        flags.append(f"the QP found no solution at {values['qp_failures']} control step(s)")
     return flags

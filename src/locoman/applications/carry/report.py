@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from locoman.applications.carry.animation import carry_html
+from locoman.applications.carry.clearance import clearance_metrics, clearance_series
 from locoman.applications.carry.figures import write_carry_figures
 from locoman.applications.carry.metrics import carry_flags, carry_metrics, joint_limit_violation
 from locoman.applications.carry.scenario import CarryParts
@@ -25,9 +26,16 @@ def carry_summary(parts: CarryParts, result: WorldResult) -> dict:
     s = parts.scenario
     values = carry_metrics(result, s.obj.weight, s.grip.limit)
     values["max_joint_limit_violation_rad"] = joint_limit_violation(result, parts.robots)
+    base = s.scenario
+    distances = clearance_series(parts.robots, result, base.obstacles)
+    values.update(clearance_metrics(distances, base.controller.qp.collision.margin,
+                                    base.loop.period))  # fmt: skip
+    values.update(parts.world.contacts.metrics())
+    values["qp_failures"] = int(sum(np.sum(r.qp_failed > 0.5) for r in result.robots.values()))
     values["flags"] = carry_flags(values)
     values.update(
         path=s.scenario.trajectory, arms=list(s.arms), slave_platform=s.slave,
+        controller=base.controller.kind, obstacles=[o.spec() for o in base.obstacles],
         object=s.obj.shape, object_mass_kg=s.obj.mass, object_length_m=s.obj.length,
         speed_mps=s.scenario.speed, delay_samples=s.scenario.estimator.delay,
         grip="soft MuJoCo weld, released past its limit",

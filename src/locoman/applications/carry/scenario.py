@@ -29,6 +29,8 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from locoman.applications.carry.avoiding import platform_controller
+from locoman.applications.carry.clearance import PairClearance, check_start_clearance
 from locoman.applications.carry.load_share import LoadShareCompensation
 from locoman.applications.carry.parking_brake import BRAKE_TORQUE, ParkingBrake
 from locoman.applications.carry.world import (
@@ -38,7 +40,6 @@ from locoman.applications.carry.world import (
     CarryWorld,
     Grip,
 )
-from locoman.control.paper_controller import PaperController
 from locoman.control.signals import OperatorAction
 from locoman.errors import ParameterError
 from locoman.model.reference import ReferencePoint, reference_point
@@ -59,7 +60,7 @@ SLAVE_PLATFORMS = ("held", "fixed_velocity", "paper")
 reference point P_r at one fixed velocity, the path's mean velocity (start to end), told in
 advance; paper: the paper's law on the slave's own late, smoothed arm readings."""
 CLEARANCE = 0.10
-"""Smallest gap between the two platforms' footprint circles at the start [m]."""
+"""Smallest distance between the two robots' collision geometries at the start [m]."""
 MAX_LENGTH = 3.0
 """Longest object [m]: the range this application is set up and tested for."""
 
@@ -138,13 +139,17 @@ def _refuse_unsupported(s: Scenario) -> None:
             "mujoco",
             "the two robots and the object share one MuJoCo world",
         ),
-        "controller kind": (s.controller.kind, "paper", "both platforms run the paper's law"),
+        "controller kind": (
+            s.controller.kind,
+            ("paper", "qp"),
+            "a platform runs the paper's law or the QP",
+        ),
         "operator": (s.plant.operator, "pull", "the operator pulls the master's guided point"),
         "mass scale": (s.plant.mass_scale, 1.0, "the MuJoCo world has no mass-scale model error"),
         "platform held": (s.plant.platform_held, False, "both platforms must move"),
     }
     for name, (value, allowed, why) in refusals.items():
-        if value != allowed:
+        if value not in (allowed if isinstance(allowed, tuple) else (allowed,)):
             raise ParameterError(
                 f"a carrying run takes {name} {allowed!r} only ({why}), got {value!r}"
             )
@@ -173,12 +178,6 @@ def _planar_rotation(angle: float) -> np.ndarray:
     return np.array([[c, -s], [s, c]])
 
 
-def _footprint(robot: MobileManipulator) -> float:
-    """Return the radius [m] of the circle around the platform's origin its body fits in."""
-    size = robot.platform.body_size  # a named arm is always mounted on a generated platform
-    return 0.5 * math.hypot(size[0], size[1])
-
-
 def layout(
     robots: tuple[MobileManipulator, MobileManipulator],
     references: tuple[ReferencePoint, ReferencePoint],
@@ -189,7 +188,7 @@ def layout(
     slave its mirror image about the path's mean direction with its end effector ``length``
     from the master's across it, each arm at its preferred configuration.
 
-    :raises ParameterError: the object is too short to keep the platforms apart.
+    :raises ParameterError: the object is too short to keep the robots apart.
     """
     travel = path.position(path.duration)[:2] - path.position(0.0)[:2]
     mean = math.atan2(travel[1], travel[0])
@@ -197,13 +196,6 @@ def layout(
     heading = 2.0 * mean
     ends = [start_of_path(r, ref, "ee")[:2] for r, ref in zip(robots, references, strict=True)]
     base = ends[0] + length * across - _planar_rotation(heading) @ ends[1]
-    gap = float(np.linalg.norm(base)) - _footprint(robots[0]) - _footprint(robots[1])
-    if gap < CLEARANCE:
-        raise ParameterError(
-            f"a {length} m object leaves the two platforms {gap:.2f} m apart, less than the "
-            f"{CLEARANCE} m clearance: choose an object longer than "
-            f"{length - gap + CLEARANCE:.2f} m"
-        )
     thetas = []
     poses = ((0.0, 0.0, 0.0), (*base, heading))
     for robot, ref, pose in zip(robots, references, poses, strict=True):
@@ -211,6 +203,13 @@ def layout(
         theta[:3] = pose
         theta[robot.arm_v] = ref.arm_configuration
         thetas.append(theta)
+    gap, _ = PairClearance(robots).distances(thetas)
+    if gap < CLEARANCE:
+        raise ParameterError(
+            f"a {length} m object leaves the two robots {gap:.2f} m apart, less than the "
+            f"{CLEARANCE} m clearance: choose an object longer than "
+            f"{length - gap + CLEARANCE:.2f} m"
+        )
     return thetas[0], thetas[1]
 
 
@@ -235,8 +234,10 @@ class FixedVelocityOperator:
         return OperatorAction(t, p, lambda _: (p, self.velocity, self._zero))
 
 
-def _slave(s: CarryScenario, robot, reference, arm, theta: np.ndarray, path: OperatorPath):
+def _slave(s: CarryScenario, robots, reference, arm, theta: np.ndarray, path: OperatorPath,
+           master_state):  # fmt: skip
     """Return the slave's controller and its operator (what it is told each period)."""
+    robot = robots[1]
     if s.slave == "held":
         return ParkingBrake(arm), SilentOperator()
     base = s.scenario
@@ -248,10 +249,9 @@ def _slave(s: CarryScenario, robot, reference, arm, theta: np.ndarray, path: Ope
         velocity = np.zeros(3)
         velocity[:2] = (path.position(path.duration) - path.position(0.0))[:2] / path.duration
         told = FixedVelocityOperator(start, velocity)
-    controller = PaperController(
-        robot, reference, base.controller, estimator, base.loop.period, base.faults.link,
-        free_arm=arm,
-    )  # fmt: skip
+    controller = platform_controller(
+        base.controller.kind, robot, reference, base, estimator, arm, robots[0], master_state
+    )
     return controller, told
 
 
@@ -330,18 +330,22 @@ def build_carry(
         at, dx, dy = base.faults.hand_jump
         path = HandJerk(path, at, np.array([dx, dy, 0.0]))
     initial = layout(robots, references, path, s.obj.length)
+    avoids = base.controller.kind == "qp"
+    check_start_clearance(robots, initial, base.obstacles,
+                          base.controller.qp.collision.margin if avoids else 0.0)  # fmt: skip
     period = base.loop.period
     holds = (None, BRAKE_TORQUE if s.slave == "held" else None)
-    world = CarryWorld(robots, s.obj, s.grip, base.plant.contact, period, holds)
+    world = CarryWorld(robots, s.obj, s.grip, base.plant.contact, period, holds, base.obstacles)
     world.robots[0].set_spring(base.plant.spring)
     for view in world.robots:  # implicit in MuJoCo: stable on the light wrist links
         world.model.dof_damping[view.mj.joint_dofs[2:]] = base.plant.arm_damping
     arms = [LoadShareCompensation(r, 0.5 * s.obj.mass) for r in robots]
-    master = PaperController(
-        robots[0], references[0], base.controller, base.estimator, period, base.faults.link,
-        free_arm=arms[0],
+    master = platform_controller(
+        base.controller.kind, robots[0], references[0], base, base.estimator, arms[0],
+        robots[1], world.robots[1].true_state,
     )  # fmt: skip
-    slave, told = _slave(s, robots[1], references[1], arms[1], initial[1], path)
+    slave, told = _slave(s, robots, references[1], arms[1], initial[1], path,
+                         world.robots[0].true_state)  # fmt: skip
     steps = int(round(s.duration / period)) + 1
     members = (
         _robot_loop(robots[0], references[0], world.robots[0], master,

@@ -9,7 +9,13 @@ from __future__ import annotations
 
 from typing import Any
 
-from locoman.applications.carry.command import CARRY_PATHS, OBJECTS, RUN_OPTIONS, SLAVE_PLATFORMS
+from locoman.applications.carry.command import (
+    CARRY_PATHS,
+    CONTROLLERS,
+    OBJECTS,
+    RUN_OPTIONS,
+    SLAVE_PLATFORMS,
+)
 from locoman.sim.option_table import BY_NAME, Option
 from locoman.sweep.applications import SweepApplication
 
@@ -25,6 +31,7 @@ OPTIONS: tuple[Option, ...] = (
     Option("speed", float, 0.1, "path speed [m/s]"),
     Option("duration", float, 20.0, "simulated time [s]"),
     Option("delay", int, 5, "measurement delay [samples]"),
+    Option("controller", str, "paper", "the platforms' controller", choices=CONTROLLERS),
     *(BY_NAME[name] for name in RUN_OPTIONS if name != "arm_damping"),
     Option("arm_damping", float, 2.0, "arm joint damping of both robots [N m s/rad]"),
 )  # fmt: skip
@@ -46,7 +53,8 @@ def scenario_from_options(options: dict[str, Any]):
     values = {
         **run, "arm": options["arm"], "ee": options.get("ee"), "trajectory": options["path"],
         "speed": options["speed"], "duration": options["duration"], "delay": options["delay"],
-        "plant": "mujoco", "operator": "pull",
+        "plant": "mujoco", "operator": "pull", "controller": options.get("controller", "paper"),
+        "obstacles": tuple(options.get("obstacles", ())),
     }  # fmt: skip
     return CarryScenario(
         scenario=scenario_options.scenario_from_options(values),

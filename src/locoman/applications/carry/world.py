@@ -25,13 +25,16 @@ grasp wrenches, the object's pose, the motors at their limit) is :meth:`CarryWor
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import mujoco
 import numpy as np
 
+from locoman.applications.carry.contacts import CarryContacts
 from locoman.applications.carry.robot_in_world import RobotInWorld
 from locoman.errors import ParameterError
+from locoman.model.obstacles import Obstacle
 from locoman.model.robot import MobileManipulator
 from locoman.sim.plants.motors import motor_ratings
 from locoman.sim.plants.mujoco_model import (
@@ -161,6 +164,8 @@ class CarryWorld:
     :param period: the control period [s] (the motors are set once a period).
     :param wheel_holds: each robot's wheel torque limit [N m] where it is not the motors'
         rating (None: the rating), e.g. a parked platform's brakes.
+    :param obstacles: the world's obstacles; they and both robots' collision geometries are
+        geoms whose contacts MuJoCo reports (:attr:`contacts`).
     """
 
     def __init__(
@@ -171,6 +176,7 @@ class CarryWorld:
         contact: ContactSettings,
         period: float,
         wheel_holds: tuple[float | None, float | None] = (None, None),
+        obstacles: Sequence[Obstacle] = (),
     ) -> None:
         if grip.time_constant < 2.0 * contact.timestep:
             raise ParameterError(
@@ -180,11 +186,14 @@ class CarryWorld:
         self.warnings = MujocoWarnings()
         world = mujoco.MjSpec()
         configure_world(world, contact, held=False)
-        for role, robot in zip(ROLES, robots, strict=True):
+        self.contacts = CarryContacts(obstacles, ROLES)
+        for k, (role, robot) in enumerate(zip(ROLES, robots, strict=True)):
             child = robot_spec(robot, contact)
             child.delete(child.geom("floor"))
+            self.contacts.add_robot(child, k, robot)
             world.attach(child, prefix=f"{role}/", frame=world.worldbody.add_frame())
         _add_object(world, obj)
+        self.contacts.add_obstacles(world)
         for role, robot in zip(ROLES, robots, strict=True):
             world.add_equality(
                 name=f"{role}_grasp", type=mujoco.mjtEq.mjEQ_WELD,
@@ -193,6 +202,7 @@ class CarryWorld:
             )  # fmt: skip
         self.model = world.compile()
         self.data = mujoco.MjData(self.model)
+        self.contacts.attach(self.model)
         self.obj, self.grip, self.contact = obj, grip, contact
         self.substeps = contact.substeps(period)
         self.hand_bodies = [
@@ -253,6 +263,8 @@ class CarryWorld:
         self._set_welds(grasps)
         for view in self.robots:
             view.hold_operator()
+        self.contacts.reset()
+        self.contacts.advance(m, d)
         mujoco.mj_forward(m, d)
 
     def _set_welds(self, grasps: list[np.ndarray]) -> None:
@@ -315,6 +327,7 @@ class CarryWorld:
             for _ in range(self.substeps):
                 mujoco.mj_step(m, d)
                 self._release_overloaded()
+                self.contacts.advance(m, d)
             mujoco.mj_forward(m, d)
         self._saturated = np.array([float(np.any(flags)) for flags in saturated])
         if self.unstable():

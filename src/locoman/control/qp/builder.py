@@ -44,6 +44,7 @@ def build_controller(
     settings: QpSettings,
     period: float = 0.01,
     obstacles: Sequence[Obstacle] = (),
+    partners: Sequence = (),
 ) -> WholeBodyQp:
     """Return the controller with the tasks platform, end_effector, manipulability, posture,
     yaw_damping (each weighted by ``settings.weights``, by name).
@@ -51,7 +52,8 @@ def build_controller(
     Limits: ``torque`` (every actuator), ``position`` and ``velocity`` (arm joints,
     from the model), ``wheel_speed`` if ``settings.wheel_speed_limit`` is set, and
     ``hold`` (nu_dot_arm = 0) if ``settings.hold_arm``, ``collision`` (robot-obstacle and,
-    with ``settings.collision.self_collision``, self pairs) if there are ``obstacles``.
+    with ``settings.collision.self_collision``, self pairs) if there are ``obstacles`` or
+    ``partners`` (other robots, :class:`~locoman.model.partner_geometry.PartnerGeometry`).
     ``period`` [s] is the control period, the step of the limits' look-ahead.
     """
     state = WholeBodyState(robot, reference.position_platform)
@@ -109,12 +111,9 @@ def build_controller(
         )
     if settings.hold_arm:
         limits.append(JointHold(state, robot.arm_v))
-    if obstacles:
-        limits.append(
-            CollisionLimit(
-                state, collision_model(robot, reference, settings, obstacles), settings.collision
-            )
-        )
+    if obstacles or partners:
+        collisions = collision_model(robot, reference, settings, obstacles, partners)
+        limits.append(CollisionLimit(state, collisions, settings.collision))
     solver = make_solver(settings.solver, settings.native)
     fallback = SafeStop(state, effort, settings.fallback_rate)
     return WholeBodyQp(state, tasks, limits, solver, fallback, settings.regularization)
@@ -125,6 +124,7 @@ def collision_model(
     reference: ReferencePoint,
     settings: QpSettings,
     obstacles: Sequence[Obstacle],
+    partners: Sequence = (),
 ) -> CollisionModel:
     """Return the collision model the QP watches: the pairs the arm's SRDF disables (when it
     ships one) and self pairs already within their influence distance in the preferred
@@ -138,4 +138,5 @@ def collision_model(
         srdf=shipped_srdf(robot),
         preferred=arm_configuration(robot, reference.arm_configuration),
         self_clearance=collision.self_influence,
+        partners=partners,
     )

@@ -49,7 +49,11 @@ class ObstacleScene:
 
     def add_to(self, spec: mujoco.MjSpec) -> None:
         """Add the robot's collision primitives and one geom per obstacle."""
-        self._add_robot_geometry(spec)
+        self.left_out = add_robot_geometry(spec, self.robot, OBSTACLE_BIT, 0)
+        self.add_obstacles(spec)
+
+    def add_obstacles(self, spec: mujoco.MjSpec) -> None:
+        """Add one geom per obstacle (a moving one on a body with three slide joints)."""
         for k, obstacle in enumerate(self.obstacles):
             name = f"obstacle_{k}"
             if obstacle.moving:
@@ -66,25 +70,6 @@ class ObstacleScene:
             if obstacle.moving:
                 self.mass += _DENSITY * _volume(obstacle)
 
-    def _add_robot_geometry(self, spec: mujoco.MjSpec) -> None:
-        model = self.robot.model
-        floor, _ = platform_supports(self.robot)
-        for k, obj in enumerate(self.robot.collision_model.geometryObjects):
-            shape = _robot_shape(obj.geometry)
-            if shape is None:
-                self.left_out.append(obj.name)
-                continue
-            joint = obj.parentJoint
-            position = np.asarray(obj.placement.translation, dtype=float)
-            if joint == 1:  # the platform's body frame is moved down onto the floor
-                position = position - [0.0, 0.0, floor]
-            quat = pin.Quaternion(obj.placement.rotation)
-            geom = spec.body(link_name(model, joint)).add_geom(
-                name=f"robot_collision_{k}", pos=position, quat=[quat.w, quat.x, quat.y, quat.z],
-                contype=OBSTACLE_BIT, conaffinity=0, group=3, **shape,
-            )  # fmt: skip
-            geom.mass = 0.0
-
     def attach(self, model: mujoco.MjModel) -> None:
         """Find the obstacles' geoms and the moving ones' slide joints."""
         self._geoms = set()
@@ -98,6 +83,8 @@ class ObstacleScene:
                     (obstacle, model.jnt_qposadr[joints].copy(), model.jnt_dofadr[joints].copy())
                 )
         self._floor = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, "floor")
+        self._is_obstacle = np.zeros(model.ngeom, dtype=bool)
+        self._is_obstacle[list(self._geoms)] = True
 
     def advance(self, model: mujoco.MjModel, data: mujoco.MjData) -> None:
         """Count the last step's robot-obstacle contacts; put the moving obstacles in place."""
@@ -107,17 +94,46 @@ class ObstacleScene:
             data.qvel[dofs] = obstacle.velocity
 
     def _count(self, data: mujoco.MjData) -> None:
-        touching = False
-        for contact in data.contact[: data.ncon]:
-            pair = {int(contact.geom1), int(contact.geom2)}
-            if pair & self._geoms and self._floor not in pair and not pair <= self._geoms:
-                touching = True
-                self.deepest = max(self.deepest, -float(contact.dist))
-        self.contact_steps += touching
+        if not data.ncon:
+            return
+        # one vectorized pass: a Python loop over the contacts cost ~1 ms a physics step
+        geoms, dist = data.contact.geom, data.contact.dist
+        obstacle = self._is_obstacle[geoms]
+        floor = (geoms == self._floor).any(axis=1)
+        touching = obstacle.any(axis=1) & ~obstacle.all(axis=1) & ~floor
+        if touching.any():
+            self.contact_steps += 1
+            self.deepest = max(self.deepest, float(-dist[touching].min()))
 
     def extras(self, model: mujoco.MjModel, data: mujoco.MjData) -> dict:
         """Return nothing per sample: the counts are read after the run."""
         return {}
+
+
+def add_robot_geometry(
+    spec: mujoco.MjSpec, robot, contype: int, conaffinity: int, name: str = "robot_collision"
+) -> list[str]:
+    """Add ``robot``'s collision primitives to its bodies in ``spec`` as massless geoms of
+    these contact bits (group 3, hidden by default); return the geometries left out."""
+    model = robot.model
+    floor, _ = platform_supports(robot)
+    left_out = []
+    for k, obj in enumerate(robot.collision_model.geometryObjects):
+        shape = _robot_shape(obj.geometry)
+        if shape is None:
+            left_out.append(obj.name)
+            continue
+        joint = obj.parentJoint
+        position = np.asarray(obj.placement.translation, dtype=float)
+        if joint == 1:  # the platform's body frame is moved down onto the floor
+            position = position - [0.0, 0.0, floor]
+        quat = pin.Quaternion(obj.placement.rotation)
+        geom = spec.body(link_name(model, joint)).add_geom(
+            name=f"{name}_{k}", pos=position, quat=[quat.w, quat.x, quat.y, quat.z],
+            contype=contype, conaffinity=conaffinity, group=3, **shape,
+        )  # fmt: skip
+        geom.mass = 0.0
+    return left_out
 
 
 def _robot_shape(shape) -> dict | None:

@@ -34,7 +34,7 @@ import pinocchio as pin
 from locoman.control.qp.blocks import Bounds
 from locoman.control.qp.settings import CollisionSettings
 from locoman.control.qp.state import WholeBodyState
-from locoman.model.collision import OBSTACLE, CollisionModel
+from locoman.model.collision import SELF, CollisionModel
 
 from .limit import Limit
 
@@ -70,9 +70,9 @@ class CollisionLimit(Limit):
         self._matrix = np.zeros((n, state.nx))
         self._lower = np.full(n, -np.inf)
         self._upper = np.full(n, np.inf)
-        self._margin = np.where(collisions.kinds == OBSTACLE, settings.margin, settings.self_margin)
+        self._margin = np.where(collisions.kinds != SELF, settings.margin, settings.self_margin)
         self._influence = np.where(
-            collisions.kinds == OBSTACLE, settings.influence, settings.self_influence
+            collisions.kinds != SELF, settings.influence, settings.self_influence
         )
         self._objects = collisions.geometry.geometryObjects
         self.last_pairs: list[tuple[int, float]] = []
@@ -118,8 +118,8 @@ class CollisionLimit(Limit):
             row += row2
             drift += drift2
         rate = row.dot(state.v)
-        if pair.kind == OBSTACLE:
-            rate += normal.dot(self.collisions.obstacles[pair.obstacle].velocity)
+        if pair.kind != SELF:  # an obstacle or another robot, moving on its own
+            rate += normal.dot(self.collisions.second_velocity(position, result.getNearestPoint2()))
         return rate, row.dot(state.S), drift
 
 
