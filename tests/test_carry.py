@@ -259,8 +259,8 @@ def test_library_errors_do_not_name_flags():
     with pytest.raises(ParameterError) as error:
         CarriedObject(mass=-1.0)
     assert "--" not in str(error.value)
-    with pytest.raises(ParameterError, match="controller kind 'paper' only"):
-        BASE.varied(controller=ControllerSettings(kind="qp"))
+    with pytest.raises(ParameterError, match=r"controller kind \('paper', 'qp'\) only"):
+        BASE.varied(controller=ControllerSettings(kind="nope"))
 
 
 def test_cli_writes_metrics_figures_and_animation(capsys, tmp_path):
