@@ -21,11 +21,17 @@ import numpy as np
 import pinocchio as pin
 
 from locoman.errors import SingularityError, TrajectoryError
+from locoman.model.reference import ReferencePoint, arm_configuration
+from locoman.model.robot import MobileManipulator
 from locoman.model.workspace import Workspace
+from locoman.sim.faults import HandJerk
 from locoman.sim.paths import OperatorPath, make_path
 
 _MARGIN = 1e-3
 """Slack on the reach [m]."""
+
+_CHUNK = 65536
+"""Path samples checked at a time."""
 
 
 def _name(path: OperatorPath) -> str:
@@ -48,24 +54,36 @@ def check_path(path: OperatorPath, space: Workspace, duration: float, period: fl
             f"{space.reach:.3f} m; start the path within reach (the hand's start is where the "
             "arm's guided point is at the start)"
         )
-    times = np.arange(int(np.floor(duration / period)) + 1) * period
-    points = path.position(times)
-    height = np.abs(points[:, 2] - space.base[2])
-    k = int(np.argmax(height))
-    if height[k] > space.reach + _MARGIN:
+    samples = int(np.floor(duration / period)) + 1
+    height_max, height_at, z_at = -1.0, 0.0, 0.0
+    speed_max, speed_at = -1.0, 0.0
+    previous = None
+    for first in range(0, samples, _CHUNK):  # an hour of path in a few MB, not hundreds
+        times = np.arange(first, min(first + _CHUNK, samples)) * period
+        points = path.position(times)
+        height = np.abs(points[:, 2] - space.base[2])
+        k = int(np.argmax(height))
+        if height[k] > height_max:
+            height_max, height_at, z_at = float(height[k]), float(times[k]), float(points[k, 2])
+        steps = points if previous is None else np.vstack([previous, points])
+        if len(steps) > 1:
+            speed = np.linalg.norm(np.diff(steps, axis=0), axis=1) / period
+            k = int(np.argmax(speed))
+            if speed[k] > speed_max:
+                speed_max = float(speed[k])
+                speed_at = float(times[k] if previous is None else (first + k - 1) * period)
+        previous = points[-1:]
+    if height_max > space.reach + _MARGIN:
         raise TrajectoryError(
-            f"{name} is at height z = {points[k, 2]:.3f} m at t = {times[k]:.2f} s, "
-            f"{height[k]:.3g} m from the arm's base height {space.base[2]:.3f} m; the arm "
+            f"{name} is at height z = {z_at:.3f} m at t = {height_at:.2f} s, "
+            f"{height_max:.3g} m from the arm's base height {space.base[2]:.3f} m; the arm "
             f"reaches at most {space.reach:.3f} m"
         )
-    if len(times) > 1:
-        speed = np.linalg.norm(np.diff(points, axis=0), axis=1) / period
-        k = int(np.argmax(speed))
-        if speed[k] > space.top_speed * (1.0 + 1e-9):
-            raise TrajectoryError(
-                f"{name} moves at {speed[k]:.3g} m/s at t = {times[k]:.2f} s, faster than "
-                f"the platform's top speed {space.top_speed:.3g} m/s; slow the path down"
-            )
+    if speed_max > space.top_speed * (1.0 + 1e-9):
+        raise TrajectoryError(
+            f"{name} moves at {speed_max:.3g} m/s at t = {speed_at:.2f} s, faster than "
+            f"the platform's top speed {space.top_speed:.3g} m/s; slow the path down"
+        )
 
 
 def check_jump(jump: np.ndarray, space: Workspace) -> None:
@@ -111,6 +129,37 @@ def check_manipulability(robot, reference) -> None:
     )
 
 
+def start_of_path(robot: MobileManipulator, reference: ReferencePoint, tip: str) -> np.ndarray:
+    """Return the world position of the path's frame with the platform at the origin, heading
+    +X, and the arm at its preferred configuration [m]."""
+    frame = robot.ee_frame_id if tip == "ee" else robot.guided_frame_id
+    q = arm_configuration(robot, reference.arm_configuration)
+    return robot.frame_placement(q, frame).translation.copy()
+
+
+def check_feasible(scenario, robot, reference, path, duration: float) -> None:
+    """Return None if the arm can follow ``path`` for ``duration`` [s], its hand jumps too
+    (the scenario's, or one the path carries as a :class:`HandJerk`).
+
+    :raises TrajectoryError: out of reach or too fast (above).
+    :raises SingularityError: the arm cannot move its guided point at all.
+    """
+    from locoman.model.workspace import workspace
+
+    check_manipulability(robot, reference)
+    frame = scenario.tip_frame_id(robot)
+    space = workspace(robot, frame, arm_configuration(robot, reference.arm_configuration))
+    jumps = []
+    while isinstance(path, HandJerk):  # a jump is a fault on purpose, not a path's speed
+        jumps.append(path.offset)
+        path = path.path
+    if scenario.faults.hand_jump is not None:
+        jumps.append(np.array([*scenario.faults.hand_jump[1:], 0.0]))
+    check_path(path, space, duration, scenario.loop.period)
+    for jump in jumps:
+        check_jump(jump, space)
+
+
 def checked_path(scenario, robot, reference) -> OperatorPath:
     """Return the operator's path of ``scenario`` for ``robot`` (with its ``reference``
     point), refused if the arm cannot follow it; the hand jump, a fault, is added by
@@ -118,8 +167,6 @@ def checked_path(scenario, robot, reference) -> OperatorPath:
 
     :raises TrajectoryError: see :func:`check_path` and :func:`check_jump`.
     """
-    from locoman.sim.scenario import check_feasible, start_of_path  # it imports this module
-
     start = start_of_path(robot, reference, scenario.tip_frame)
     duration = scenario.duration
     path = make_path(scenario.trajectory, start, scenario.speed, duration or 20.0)

@@ -5,6 +5,13 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from locoman.applications.carry.choices import (
+    CARRY_PATHS,
+    CONTROLLERS,
+    OBJECTS,
+    RUN_OPTIONS,
+    SLAVE_PLATFORMS,
+)
 from locoman.applications.options import (
     add_obstacle_option,
     add_robot_options,
@@ -22,24 +29,6 @@ _KEYS = (
     "min_obstacle_distance_m", "collision_count", "mujoco_robot_contact_steps",
     "mujoco_obstacle_contact_steps",
 )  # fmt: skip
-
-
-CARRY_PATHS = ("line", "slant", "curve")
-CONTROLLERS = ("paper", "qp")
-"""The platforms' controllers: the paper's law (blind to the partner and the obstacles) or
-the QP that keeps clear of both (docs/applications.md)."""
-SLAVE_PLATFORMS = ("held", "fixed_velocity", "paper")
-OBJECTS = ("bar", "box")
-"""The master's paths, the slave's platforms and the objects (the library's
-:data:`~locoman.applications.carry.scenario.CARRY_PATHS`, ``SLAVE_PLATFORMS`` and
-:data:`~locoman.applications.carry.world.OBJECTS`, named here so that building the parser
-imports no numerical library; a test keeps them equal)."""
-RUN_OPTIONS = (
-    "omega_n", "zeta", "odometry", "window", "degree", "noise", "drop", "seed",
-    "arm_damping", "friction", "physics_step", "operator_stiffness", "operator_damping",
-    "scene",
-)  # fmt: skip
-"""The run options a carrying run honours (both robots, their MuJoCo world)."""
 
 
 def _arms(text: str) -> tuple[str, ...]:

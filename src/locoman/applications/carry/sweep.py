@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from locoman.applications.carry.command import (
+from locoman.applications.carry.choices import (
     CARRY_PATHS,
     CONTROLLERS,
     OBJECTS,
