@@ -185,7 +185,10 @@ class CompiledCollision:
 
 def compiled_collision(state: WholeBodyState, limit: CollisionLimit) -> CompiledCollision | None:
     """Return the compiled rows of ``limit``, or None when the kernel cannot walk the robot's
-    tree (the step then runs the Python path)."""
+    tree or the world holds other robots (their geometry is placed from their own state, in
+    Python): the step then runs the Python path."""
+    if limit.collisions.partners:
+        return None
     joints = _joint_tables(limit.collisions.model)
     boxes = _boxes(limit)
     if joints is None or boxes is None:
