@@ -76,14 +76,24 @@ def carry_metrics(result: WorldResult, weight: float, grip_limit: float) -> dict
     return metrics
 
 
-def joint_limit_violation(result: WorldResult, robots) -> float:
-    """Return how far any arm joint of either robot went past its limit [rad] (0: none)."""
-    worst = 0.0
-    for record, robot in zip(result.robots.values(), robots, strict=True):
+def joint_limit_violation(result: WorldResult, robots) -> dict:
+    """Return how far any arm joint of either robot went past its limit (0: none), in its
+    unit (rad, or m for a prismatic joint), and which: ``max_joint_limit_violation_rad``,
+    ``max_joint_limit_violation_joint`` ("the slave's torso_lift_joint"; None: none),
+    ``max_joint_limit_violation_unit``."""
+    worst, name, unit = 0.0, None, "rad"
+    for (role, record), robot in zip(result.robots.items(), robots, strict=True):
         lower, upper = robot.arm_limits()
-        arm = record.arm
-        worst = max(worst, float(np.max(np.maximum(lower - arm, arm - upper), initial=0.0)))
-    return worst
+        beyond = np.max(np.maximum(lower - record.arm, record.arm - upper), axis=0)
+        k = int(np.argmax(beyond))
+        if beyond[k] > worst:
+            unit = "m" if robot.prismatic[k] else "rad"
+            worst, name = float(beyond[k]), f"the {role}'s {robot.arm_joints[k]}"
+    return {
+        "max_joint_limit_violation_rad": worst,
+        "max_joint_limit_violation_joint": name,
+        "max_joint_limit_violation_unit": unit,
+    }
 
 
 SINGULAR_RATIO = 0.01
@@ -110,7 +120,8 @@ def carry_flags(values: dict) -> list[str]:
             flags.append(f"the {role}'s arm reached a singular configuration (w/w_max {ratio:.3g})")
     violation = values["max_joint_limit_violation_rad"]
     if violation > 1e-6:
-        flags.append(f"a joint went past its limit by up to {violation:.3g} rad")
+        joint, unit = (values[f"max_joint_limit_violation_{k}"] for k in ("joint", "unit"))
+        flags.append(f"{joint} went past its limit by up to {violation:.3g} {unit}")
     return flags + collision_flags(values)
 
 

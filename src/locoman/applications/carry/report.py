@@ -25,7 +25,7 @@ def carry_summary(parts: CarryParts, result: WorldResult) -> dict:
     """Return the run's metrics and flags with the scenario that produced them."""
     s = parts.scenario
     values = carry_metrics(result, s.obj.weight, s.grip.limit)
-    values["max_joint_limit_violation_rad"] = joint_limit_violation(result, parts.robots)
+    values.update(joint_limit_violation(result, parts.robots))
     base = s.scenario
     distances = clearance_series(parts.robots, result, base.obstacles)
     values.update(clearance_metrics(distances, base.controller.qp.collision.margin,

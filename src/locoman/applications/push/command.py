@@ -57,7 +57,8 @@ def cmd_push(args: argparse.Namespace) -> int:
     values.update(physics_metrics(result))
     for key in _SHOWN:
         print(f"{key:32s} {values[key]:.4g}")
-    print(f"results in {out}/ (metrics.json, timeseries.csv, figures, animation.html)")
+    html = ", animation.html" if args.html else ""
+    print(f"results in {out}/ (metrics.json, timeseries.csv, figures{html})")
     return report_flags(push_flags(values, settings.force.contact_force))
 
 

@@ -33,7 +33,10 @@ def push_metrics(
     ``force_error_rms_n`` / ``force_error_max_n``: the true normal force against F* after
     ``settle_time``; ``push_tracking_error_max_m``: the largest |P_r - tip| in the plane (the
     arm's tip is the platform's guide here); ``min_joint_limit_margin_rad``: how close
-    any arm joint came to its limit; ``max_wheel_torque_nm``, ``max_wheel_rate_radps``.
+    any arm joint came to its limit [rad, or m for a prismatic joint], which joint
+    (``min_joint_limit_margin_joint``) in which unit (``min_joint_limit_margin_unit``);
+    ``max_wheel_torque_nm``, ``max_wheel_rate_radps``; ``qp_failures``: the control steps
+    at which the QP found no solution (the safe stop acted).
     """
     if not (math.isfinite(contact_force) and contact_force > 0.0):
         raise ParameterError(f"contact force F* must be > 0 N, got {contact_force!r}")
@@ -44,6 +47,7 @@ def push_metrics(
     ratio = result.manipulability / result.w_max
     lower, upper = result.info["arm_limits"]
     margin = np.minimum(result.arm - np.asarray(lower), np.asarray(upper) - result.arm)
+    closest = int(np.argmin(margin.min(axis=0)))
     return {
         "contact_time_fraction": float(result.in_contact[1:].mean()),
         "force_error_rms_n": float(np.sqrt(np.mean(error**2))),
@@ -52,8 +56,11 @@ def push_metrics(
         "mean_manipulability_ratio": float(ratio.mean()),
         "push_tracking_error_max_m": float(tracking.max()),
         "min_joint_limit_margin_rad": float(margin.min()),
+        "min_joint_limit_margin_joint": result.info["arm_joints"][closest],
+        "min_joint_limit_margin_unit": "m" if result.prismatic[closest] else "rad",
         "max_wheel_torque_nm": float(np.abs(result.torques).max()),
         "max_wheel_rate_radps": float(np.abs(result.wheel_rates).max()),
+        "qp_failures": int(np.sum(result.qp_failed > 0.5)),
     }
 
 
@@ -82,7 +89,11 @@ def push_flags(values: dict, contact_force: float) -> list[str]:
             f"{values['force_error_max_n']:.4g} N (bound {bound:.3g} N)"
         )
     if values["min_joint_limit_margin_rad"] < 0.0:
-        flags.append(f"a joint went {-values['min_joint_limit_margin_rad']:.3g} rad past its limit")
+        joint, unit = (values[f"min_joint_limit_margin_{k}"] for k in ("joint", "unit"))
+        beyond = -values["min_joint_limit_margin_rad"]
+        flags.append(f"joint '{joint}' went {beyond:.3g} {unit} past its limit")
+    if values["qp_failures"]:
+        flags.append(f"the QP found no solution at {values['qp_failures']} control step(s)")
     ratio = values["min_manipulability_ratio"]
     if ratio < SINGULAR_RATIO:
         flags.append(f"the arm reached a singular configuration (w/w_max = {ratio:.3g})")

@@ -258,6 +258,7 @@ def run_push(settings: PushSettings | PushParts, progress=None) -> SimulationRes
         "delay": s.scenario.estimator.delay, "period": loop.period,
         "plate_size_m": list(s.plate),
         "arm_limits": [limit.tolist() for limit in parts.robot.arm_limits()],
+        "arm_joints": list(parts.robot.arm_joints),
     }  # fmt: skip
     return SimulationResult(
         time=np.arange(loop.steps) * loop.period,
