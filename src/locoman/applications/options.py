@@ -17,9 +17,11 @@ ROBOT_OPTIONS = ("arm", "robot", "ee", "wheels", "lock", "package_dir")
 
 
 def add_robot_options(parser: argparse.ArgumentParser, arm: str) -> None:
-    """Add the robot options to ``parser``; ``arm`` is the application's default arm."""
-    parser.add_argument("--arm", default=arm, help=f"arm on the LABMATE: name or URDF path "
+    """Add the robot options to ``parser``; ``arm`` is the application's default arm
+    (:func:`chosen_arm` gives it when ``--arm`` is not set)."""
+    parser.add_argument("--arm", help=f"arm on the LABMATE: name or URDF path "
                         f"(default {arm})")  # fmt: skip
+    parser.set_defaults(default_arm=arm)
     parser.add_argument(
         "--robot", help="a robot with its own base: a name (tiago) or a URDF/xacro path "
         "(with --wheels)",
@@ -57,6 +59,31 @@ def run_values(args: argparse.Namespace, names: tuple[str, ...]) -> dict[str, An
     return {n: getattr(args, n) for n in names if getattr(args, n, None) is not None}
 
 
+def chosen_arm(args: argparse.Namespace, arms: str | None = None) -> str:
+    """Return the arm on the LABMATE the robot options name (the application's default
+    without ``--arm``), refusing options that would do nothing: ``--arm`` (or ``arms``, the
+    option that names arms) with ``--robot``, or the options of ``--robot`` without it.
+
+    :raises ParameterError: such a pair (named, with the fix).
+    """
+    from locoman.errors import ParameterError
+
+    if args.robot is not None:
+        given = arms if arms is not None else "--arm" if args.arm is not None else None
+        if given is not None:
+            raise ParameterError(
+                f"give either {given} (mounted on the LABMATE) or --robot, not both"
+            )
+    else:
+        given = [f"--{k.replace('_', '-')}" for k in ("wheels", "lock") if getattr(args, k)]
+        if given:
+            raise ParameterError(
+                f"{given[0]} is set but --robot is not: it names joints of a robot with its "
+                "own base; give --robot, or remove it"
+            )
+    return args.arm or args.default_arm
+
+
 def load_robot_of(args: argparse.Namespace):
     """Return the robot the robot options name (see
     :func:`~locoman.model.robot_choice.load_chosen_robot`)."""
@@ -64,7 +91,7 @@ def load_robot_of(args: argparse.Namespace):
     from locoman.model.robot_choice import load_chosen_robot
 
     return load_chosen_robot(
-        args.arm, args.robot, args.ee, args.wheels, args.lock,
+        args.arm or args.default_arm, args.robot, args.ee, args.wheels, args.lock,
         parse_package_dirs(args.package_dir),
     )  # fmt: skip
 

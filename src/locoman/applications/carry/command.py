@@ -16,6 +16,7 @@ from locoman.applications.options import (
     add_obstacle_option,
     add_robot_options,
     add_run_options,
+    chosen_arm,
     load_robot_of,
     run_values,
 )
@@ -75,7 +76,10 @@ def cmd_carry(args: argparse.Namespace) -> int:
     from locoman.outputs.output_checks import claim_outputs
     from locoman.sim.run_checks import check_record_size
 
-    arms = args.arms or (args.arm, args.arm)
+    if args.arms and args.arm:
+        raise ParameterError("give either --arm (both robots') or --arms (each one's), not both")
+    arm = chosen_arm(args, "--arms" if args.arms else None)
+    arms = args.arms or (arm, arm)
     if len(arms) != 2:
         raise ParameterError(
             f"--arms needs two arms, the master's and the slave's, got {','.join(arms)!r}; "

@@ -8,6 +8,7 @@ from pathlib import Path
 from locoman.applications.options import (
     add_robot_options,
     add_run_options,
+    chosen_arm,
     load_robot_of,
     run_values,
 )
@@ -24,7 +25,7 @@ def settings_from_args(args: argparse.Namespace):
     from locoman.applications.push.sweep import settings_from_options
 
     return settings_from_options({
-        **run_values(args, RUN_OPTIONS), "surface": args.surface, "arm": args.arm,
+        **run_values(args, RUN_OPTIONS), "surface": args.surface, "arm": chosen_arm(args),
         "ee": args.ee, "controller": args.controller, "speed": args.speed,
         "duration": args.duration, "contact_force": args.contact_force,
         "fixed_base": args.fixed_base,
