@@ -1,7 +1,8 @@
 """The compiled kernels' first-call time: compiled from nothing, and loaded from the cache.
 
-Each is measured in a fresh process that builds the QP controller (PUMA), the paper's
-controller and both plants and takes one step of each: with an empty numba cache (the
+Each is measured in a fresh process that builds the QP controller (PUMA, with a pillar
+close enough for its collision rows), the paper's controller and both plants and takes
+one step of each: with an empty numba cache (the
 first run after an install compiles every kernel) and with the cache that run left
 (every later run).  The CLI never pays either at start-up: kernels compile on first use.
 """
@@ -21,11 +22,14 @@ def warm_kernels() -> float:
     start = time.perf_counter()
     from locoman.control.qp.settings import QpSettings
     from locoman.control.settings import ControllerSettings
+    from locoman.model.obstacles import parse_obstacle
     from locoman.sim.scenario import PlantSettings, Scenario, run
 
     run(Scenario(duration=0.5))
+    pillar = parse_obstacle("cylinder:0.2,0.6,0.6,0.1,1.2")  # within reach: the collision rows
     run(Scenario(arm="puma", duration=0.5, plant=PlantSettings(kind="full"),
-                 controller=ControllerSettings(kind="qp", qp=QpSettings())))  # fmt: skip
+                 controller=ControllerSettings(kind="qp", qp=QpSettings()),
+                 obstacles=(pillar,)))  # fmt: skip
     return time.perf_counter() - start
 
 

@@ -137,6 +137,8 @@ class CompiledCollision:
                        ck.F_REACH: [limit.settings.influence]},
         })  # fmt: skip
         self._index = [p.index for p in pairs]
+        self._second_moves = [bool(joint) for joint in table[:, 4]]
+        self._reach = self._influence.tolist()  # Python floats: the loop compares them
         self._J, self._dJ = state.data.J, state.data.dJ  # views Pinocchio rewrites in place
         self._S = state.S
         self.coal_calls = 0
@@ -157,7 +159,8 @@ class CompiledCollision:
         if n:
             collisions.place(state.data, limit.time)
             geometry, data, compute = collisions.geometry, collisions.data, pin.computeDistance
-            index, influence, close, found = self._index, self._influence, self._close, self._found
+            index, influence, close, found = self._index, self._reach, self._close, self._found
+            second_moves = self._second_moves
             for position in self._candidates[:n].tolist():
                 result = compute(geometry, data, index[position])
                 d = result.min_distance
@@ -166,7 +169,8 @@ class CompiledCollision:
                     row[0] = d
                     row[1:4] = result.normal
                     row[4:7] = result.getNearestPoint1()
-                    row[7:10] = result.getNearestPoint2()
+                    if second_moves[position]:  # an obstacle's own point is not used
+                        row[7:10] = result.getNearestPoint2()
                     found[count] = position
                     count += 1
         if not count:
