@@ -53,6 +53,7 @@ def _placements(q, joints, frames, rotations, origins):
     """Write every joint's world rotation and origin for the configuration ``q``."""
     motion, local = np.empty((3, 3)), np.empty((3, 3))
     shift, offset = np.empty(3), np.empty(3)
+    world, place = np.empty((3, 3)), np.empty(3)
     for k in range(joints.shape[0]):
         parent, kind, iq, nq = joints[k, 0], joints[k, 1], joints[k, 2], joints[k, 3]
         f = frames[k]
@@ -94,15 +95,16 @@ def _placements(q, joints, frames, rotations, origins):
             rotations[k] = local
             origins[k] = offset
             continue
+        above = rotations[parent]  # into work arrays first: in place, it compiled 4x slower
         for i in range(3):
             total = origins[parent, i]
             for j in range(3):
-                total += rotations[parent, i, j] * offset[j]
-                value = 0.0
-                for m in range(3):
-                    value += rotations[parent, i, m] * local[m, j]
-                rotations[k, i, j] = value
-            origins[k, i] = total
+                total += above[i, j] * offset[j]
+                world[i, j] = (above[i, 0] * local[0, j] + above[i, 1] * local[1, j]
+                               + above[i, 2] * local[2, j])  # fmt: skip
+            place[i] = total
+        rotations[k] = world
+        origins[k] = place
 
 
 @kernel
@@ -184,14 +186,13 @@ def candidates(q, t, ints, floats, out):
     axes, centers = np.empty((ng, 3, 3)), np.empty((ng, 3))
     for g in range(ng):
         k, box = box_joint[g], boxes[g]
+        rotation = rotations[k]
         for i in range(3):
             total = origins[k, i]
             for j in range(3):
-                total += rotations[k, i, j] * box[9 + j]
-                value = 0.0
-                for m in range(3):
-                    value += rotations[k, i, m] * box[3 * m + j]
-                axes[g, i, j] = value
+                total += rotation[i, j] * box[9 + j]
+                axes[g, i, j] = (rotation[i, 0] * box[j] + rotation[i, 1] * box[3 + j]
+                                 + rotation[i, 2] * box[6 + j])  # fmt: skip
             centers[g, i] = total
     obstacle_axes, obstacle_centers = np.empty((no, 3, 3)), np.empty((no, 3))
     obstacle_halves = np.empty((no, 3))
@@ -273,7 +274,13 @@ def rows(v, J, dJ, S, ints, floats, close, found, count, C, lower, chosen):
     support = ints[ints[I_SUPPORT] : ints[I_SUPPORT] + (ints[NJ] + 1) * nv].reshape((-1, nv))
     numbers = floats[ints[F_NUMBERS] : ints[F_NUMBERS] + 4 * npairs].reshape((npairs, 4))
     rate = floats[ints[F_RATE]]
-    order = np.argsort(close[:count, 0], kind="mergesort")  # stable: ties keep pair order
+    order = np.empty(count, dtype=np.int64)  # by distance, ties in pair order (stable)
+    for k in range(count):
+        j = k
+        while j > 0 and close[order[j - 1], 0] > close[k, 0]:
+            order[j] = order[j - 1]
+            j -= 1
+        order[j] = k
     used = min(count, len(chosen))
     C[:, :] = 0.0
     lower[:] = -np.inf
