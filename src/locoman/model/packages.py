@@ -108,8 +108,14 @@ class PackageResolver:
         :param where: the element that names it (e.g. "link 'wheel'"), for the message.
         :raises PackageError: naming the mesh, the package and how to tell locoman where it is.
         """
+        fix = "install the meshes or point the package to the folder that has them"
         if filename.startswith("package://"):
             name, _, rest = filename[len("package://") :].partition("/")
+            if not name:
+                raise PackageError(
+                    f"'{self.urdf}': mesh '{filename}' of {where} names no package (an empty "
+                    f"name before the third '/'); write it 'package://{rest}' in the file"
+                )
             folder = self.package_folder(name)
             if folder is None:
                 raise PackageError(
@@ -121,11 +127,13 @@ class PackageResolver:
             path = folder / rest
         elif filename.startswith("file://"):
             path = Path(filename[len("file://") :])
+            fix = "the file names a mesh on another machine: install it there or edit the path"
         else:
             path = self.urdf.parent / filename
+            fix = "the mesh is missing beside the description: install it there"
         if not path.is_file():
             raise PackageError(
                 f"'{self.urdf}': mesh '{filename}' of {where} resolves to '{path}', which does "
-                "not exist; install the meshes or point the package to the folder that has them"
+                f"not exist; {fix}"
             )
         return path

@@ -33,7 +33,7 @@ from .joints import joint_motion
 from .manipulability import Task
 from .robot import MobileManipulator, resolve_frame
 from .virtual_base import read_as_real_base
-from .wheel_roles import check_named_wheels
+from .wheel_roles import check_named_wheels, frictionless_links
 from .wheels import find_axle, other_wheels
 
 _EE_WORDS = {"ee", "eef", "tool", "tcp", "effector", "grasp", "grasping"}
@@ -110,9 +110,12 @@ def _check_joint_names(
             why = "nothing to lock: drop it" if what == "joint to lock" else (
                 "a driving wheel must be continuous"
             )  # fmt: skip
+            moving = f"its moving joints are: {', '.join(joints)}" if joints else (
+                "it has no moving joint at all: nothing of it can drive"
+            )  # fmt: skip
             raise JointError(
                 f"{what} '{name}' is a fixed joint in '{path}' (merged into its parent); {why}; "
-                f"its moving joints are: {', '.join(joints)}"
+                + moving
             )
         virtual = virtual_base_joints(model) if what == "wheel joint" else []
         if name not in joints and virtual:
@@ -127,6 +130,9 @@ def _check_joint_names(
 
 
 _BASES = {
+    "frictionless": "wheels {names} have no friction in the description's Gazebo contact model "
+    "(mu1 or mu2 = 0): mecanum or omni wheels whose rollers it does not model, a mecanum or "
+    "omni-wheel base",
     "rollers": "rollers on the wheels, {names}: a mecanum or omni-wheel base",
     "steered": "steered wheels {names} (each below a steering joint): a swerve or Ackermann base",
     "fixed axle": "further wheels {names} on their own axles: a four-wheel or skid-steer base, "
@@ -136,13 +142,20 @@ _BASES = {
 
 def _refuse_other_bases(
     model: pin.Model, wheels: tuple[str, str], lock: tuple[str, ...], path: Path, notes: list,
-    geometries: tuple[pin.GeometryModel, pin.GeometryModel],
+    geometries: tuple[pin.GeometryModel, pin.GeometryModel], frictionless: set[str],
 ) -> None:  # fmt: skip
     """Refuse a base that is not a differential drive, naming what it is; wheels on fixed
-    axles that the user locked explicitly are accepted with a warning."""
+    axles that the user locked explicitly are accepted with a warning.  Wheels that the
+    description's simulator contact makes frictionless (``frictionless``: their links) are
+    mecanum or omni wheels, whatever else the base has."""
     found = other_wheels(model, wheels, geometries)
-    locked = [n for n in found["fixed axle"] if n in lock]
-    found["fixed axle"] = [n for n in found["fixed axle"] if n not in lock]
+    rolling = (*wheels, *found["fixed axle"], *found["steered"])
+    slippery = [n for n in rolling if link_of_joint(model, model.getJointId(n)) in frictionless]
+    if slippery:  # it explains the further wheels too: the one reason
+        found = {"frictionless": slippery}
+    locked = [n for n in found.get("fixed axle", ()) if n in lock]
+    if "fixed axle" in found:
+        found["fixed axle"] = [n for n in found["fixed axle"] if n not in lock]
     kinds = [_BASES[k].format(names=", ".join(v)) for k, v in found.items() if v]
     if kinds:
         raise JointError(
@@ -225,10 +238,15 @@ def load_robot_urdf(
     :raises ModelError: with a message naming the file, joint or frame and the fix.
     """
     path, lock = Path(path), tuple(dict.fromkeys(lock))
+    frictionless: set[str] = set()
+
+    def edit(root):
+        frictionless.update(frictionless_links(root))
+        return read_as_real_base(root, wheels)
+
     models = load_urdf_models(
-        path, pin.JointModelPlanar(), package_dirs, xacro_args,
-        edit=lambda root: read_as_real_base(root, wheels), repair=True,
-    )  # fmt: skip
+        path, pin.JointModelPlanar(), package_dirs, xacro_args, edit=edit, repair=True
+    )
     model, notes = models.model, list(models.notes)
     fixed = set(models.fixed_joints)
     _check_joint_names(model, wheels, "wheel joint", path, fixed)
@@ -242,7 +260,8 @@ def load_robot_urdf(
     if set(lock) & set(wheels):
         raise JointError(f"the driving wheels {', '.join(wheels)} cannot be locked")
     check_named_wheels(model, wheels, f"'{path}'")
-    _refuse_other_bases(model, wheels, lock, path, notes, (models.collision, models.visual))
+    geometries = (models.collision, models.visual)
+    _refuse_other_bases(model, wheels, lock, path, notes, geometries, frictionless)
     if ee is None:
         ee, rule = default_ee_frame(model, wheels)
         notes.append(f"note: end effector '{ee}' ({rule}); give another with ee=FRAME")

@@ -155,12 +155,13 @@ def load_own_base_robot(
 
 def _without_wheels(path: str, package_dirs, xacro_args) -> str:
     """Return why the description ``path``, given without its wheels, cannot run yet (its
-    own errors first: a file that does not load is refused for that)."""
+    own errors first: a file that does not parse is refused for that)."""
     import pinocchio as pin
 
-    from .arms import load_urdf_models
+    from .urdf_source import parse_kinematics, read_description
     from .wheel_roles import describe_without_wheels
 
-    models = load_urdf_models(Path(path), pin.JointModelPlanar(), package_dirs, xacro_args,
-                              repair=True)  # fmt: skip
-    return describe_without_wheels(models.model, f"'{path}'", models.fixed_joints)
+    description = read_description(Path(path), package_dirs, xacro_args)
+    model = parse_kinematics(description, pin.JointModelPlanar())
+    fixed = [j.get("name", "") for j in description.root.iter("joint") if j.get("type") == "fixed"]
+    return describe_without_wheels(model, f"'{path}'", fixed)

@@ -101,6 +101,11 @@ def _parse_xml(path: Path, text: str) -> ET.Element:
         raise ModelError(
             f"'{path}' is {kind}, not a URDF (root element <robot>); give the robot's URDF file"
         )
+    if root.find("link") is None:
+        raise ModelError(
+            f"'{path}' has no <link>: it describes no robot (files like it hold xacro macros or "
+            "properties for a robot's description to include); give the robot's own file"
+        )
     _check_tree(path, root)
     return root
 
@@ -220,19 +225,33 @@ def parse_models(
 
     :raises ModelError: naming the file and the parser's own reason.
     """
-    xml = description.xml
+
+    def build(xml: str):
+        model = pin.buildModelFromXML(xml) if root_joint is None else (
+            pin.buildModelFromXML(xml, root_joint)
+        )  # fmt: skip
+        collision = pin.buildGeomFromUrdfString(model, xml, pin.GeometryType.COLLISION)
+        return model, collision, pin.buildGeomFromUrdfString(model, xml, pin.GeometryType.VISUAL)
+
+    return _parsed(description, build)
+
+
+def parse_kinematics(description: Description, root_joint: pin.JointModel) -> pin.Model:
+    """Return the model of ``description`` under ``root_joint`` without its geometry (no
+    mesh is read).
+
+    :raises ModelError: naming the file and the parser's own reason.
+    """
+    return _parsed(description, lambda xml: pin.buildModelFromXML(xml, root_joint))
+
+
+def _parsed(description: Description, build):
     try:
         with captured_stderr() as lines:
-            if root_joint is None:
-                model = pin.buildModelFromXML(xml)
-            else:
-                model = pin.buildModelFromXML(xml, root_joint)
-            collision = pin.buildGeomFromUrdfString(model, xml, pin.GeometryType.COLLISION)
-            visual = pin.buildGeomFromUrdfString(model, xml, pin.GeometryType.VISUAL)
+            return build(description.xml)
     except (ValueError, RuntimeError) as exc:
         gist = _gist(lines) or " ".join(str(exc).split()) or type(exc).__name__
         raise ModelError(
             f"'{description.path}' is not a valid URDF model ({gist}); fix the file (one root "
             "link, unique joint and link names, known joint types, numbers where numbers go)"
         ) from None
-    return model, collision, visual

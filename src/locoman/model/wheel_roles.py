@@ -12,6 +12,7 @@ wheels were named: the joints that could be wheels, or why it has none (an arm, 
 
 from __future__ import annotations
 
+import xml.etree.ElementTree as ET
 from collections.abc import Iterable
 
 import numpy as np
@@ -95,6 +96,22 @@ def check_named_wheels(model: pin.Model, wheels: Iterable[str], source: str) -> 
                 "bases, whose two driving wheels turn on one axle fixed to the platform",
                 parameter="wheels",
             )
+
+
+def frictionless_links(root: ET.Element) -> set[str]:
+    """Return the links whose Gazebo contact model in a parsed URDF ``root`` has a friction
+    coefficient ``mu1`` or ``mu2`` of 0: how descriptions simulate mecanum and omni wheels
+    without modelling their rollers (TIAGo Pro's), and frictionless casters."""
+    links = set()
+    for gazebo in root.iter("gazebo"):
+        for tag in ("mu1", "mu2"):
+            for element in gazebo.iter(tag):
+                try:
+                    if float((element.text or "").strip()) == 0.0:
+                        links.add(gazebo.get("reference", ""))
+                except ValueError:
+                    continue
+    return links
 
 
 def _limbs(model: pin.Model, data: pin.Data) -> str:
