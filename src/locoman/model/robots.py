@@ -15,7 +15,7 @@ from pathlib import Path
 from locoman.errors import ModelError, ParameterError
 
 from .robot import MobileManipulator
-from .robot_urdf import load_robot_urdf
+from .robot_urdf import load_robot_urdf, virtual_base_joints
 
 
 @dataclass(frozen=True)
@@ -163,5 +163,13 @@ def _without_wheels(path: str, package_dirs, xacro_args) -> str:
 
     description = read_description(Path(path), package_dirs, xacro_args)
     model = parse_kinematics(description, pin.JointModelPlanar())
+    virtual = virtual_base_joints(model)
+    if virtual:
+        return (
+            f"'{path}' has no driving wheels: its base moves on {', '.join(virtual)}, virtual "
+            "revolute and prismatic joints that model a mobile base kinematically (as the "
+            "Robotics Toolbox does); locoman needs a description whose two driving wheels are "
+            "continuous joints"
+        )
     fixed = [j.get("name", "") for j in description.root.iter("joint") if j.get("type") == "fixed"]
     return describe_without_wheels(model, f"'{path}'", fixed)

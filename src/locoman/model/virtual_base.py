@@ -79,9 +79,11 @@ def _virtual_chain(root: ET.Element) -> tuple[list[ET.Element], str] | None:
 def read_as_real_base(root: ET.Element, wheels: Iterable[str]) -> list[str]:
     """Edit ``root`` (a parsed URDF) in place as described above; return the notes.
 
-    Nothing changes in a file without virtual base joints.
+    Nothing changes in a file without virtual base joints or without the named wheels.
     """
     notes, wheels = [], set(wheels)
+    if not wheels <= {j.get("name") for j in root.findall("joint")}:
+        return notes  # wheels it does not have: the refusal names its virtual joints
     found = _virtual_chain(root)
     if found is not None:
         chain, platform = found
