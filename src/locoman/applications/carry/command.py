@@ -5,8 +5,15 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from locoman.applications.carry.choices import CARRY_PATHS, OBJECTS, RUN_OPTIONS, SLAVE_PLATFORMS
+from locoman.applications.carry.choices import (
+    CARRY_PATHS,
+    CONTROLLERS,
+    OBJECTS,
+    RUN_OPTIONS,
+    SLAVE_PLATFORMS,
+)
 from locoman.applications.options import (
+    add_obstacle_option,
     add_robot_options,
     add_run_options,
     load_robot_of,
@@ -18,7 +25,9 @@ from locoman.outputs.flags import report_flags
 _KEYS = (
     "internal_force_max_n", "internal_force_rms_n", "object_pose_error_max_m",
     "slave_min_manipulability_ratio", "master_min_manipulability_ratio",
-    "slave_max_tracking_error_m", "grasp_force_max_n", "dropped",
+    "slave_max_tracking_error_m", "grasp_force_max_n", "dropped", "min_robot_distance_m",
+    "min_obstacle_distance_m", "collision_count", "mujoco_robot_contact_steps",
+    "mujoco_obstacle_contact_steps",
 )  # fmt: skip
 
 
@@ -37,6 +46,12 @@ def add_carry_arguments(carry: argparse.ArgumentParser) -> None:
     )
     add_robot_options(carry, "puma")
     add_run_options(carry, RUN_OPTIONS)
+    add_obstacle_option(carry)
+    carry.add_argument(
+        "--controller", choices=CONTROLLERS, default="paper",
+        help="the platforms' controller: the paper's law or the QP that avoids the partner "
+        "robot and the obstacles",
+    )  # fmt: skip
     carry.add_argument(
         "--slave", choices=SLAVE_PLATFORMS, default="paper",
         help="the slave's platform: held, fixed_velocity or the paper's law",
@@ -70,7 +85,7 @@ def cmd_carry(args: argparse.Namespace) -> int:
         **run_values(args, RUN_OPTIONS), "path": args.path, "slave": args.slave,
         "object": args.object, "mass": args.mass, "length": args.length, "arm": arms[0],
         "slave_arm": arms[1], "ee": args.ee, "speed": args.speed, "duration": args.duration,
-        "delay": args.delay,
+        "delay": args.delay, "controller": args.controller, "obstacles": tuple(args.obstacle),
     })  # fmt: skip
     check_record_size(scenario.duration, scenario.scenario.loop.period, "--duration")
     robots = None
