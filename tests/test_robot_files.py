@@ -50,7 +50,7 @@ _STRETCH_WHEELS = ("joint_right_wheel", "joint_left_wheel")
 CHECKS = [
     # package, file, wheels, r [m], 2b [m] (as published), arm joints, slow
     ("example-robot-data", "tiago_description/robots/tiago_no_hand.urdf",
-     ("wheel_right_joint", "wheel_left_joint"), 0.0985, 0.4044, 8, False),
+     ("wheel_right_joint", "wheel_left_joint"), 0.0985, 0.4044, 8, True),
     ("example-robot-data", "tiago_description/robots/tiago_dual.urdf",
      ("wheel_right_joint", "wheel_left_joint"), 0.0985, 0.4044, 8, True),
     ("dexmate-urdf", "humanoid/vega_1/vega_1.urdf", ("R_wheel_j2", "L_wheel_j2"),
@@ -98,7 +98,9 @@ REFUSALS = [
     ("dexmate-urdf", "humanoid/vega_1/vega_1.urdf", ("R_wheel_j1", "L_wheel_j1"),
      "it is a steering joint, not a wheel; the wheel it steers is 'R_wheel_j2'", True),
     ("rtb-data", "qut_frankie_description/robots/frankie_arm.urdf.xacro", ("a", "b"),
-     "virtual revolute and prismatic joints that model a mobile base kinematically", False),
+     "virtual revolute and prismatic joints that model a mobile base kinematically", True),
+    ("rtb-data", "qut_frankie_description/robots/frankie_arm.urdf.xacro", None,
+     "its base moves on panda_base_joint1, panda_base_joint2, virtual revolute", False),
     ("rtb-data", "qut_frankie_description/robots/frankie_arm.xacro", None, "has no <link>", False),
     ("rtb-data", "clearpath_ridgeback_description/urdf/ridgeback.urdf.xacro",
      ("front_right_wheel", "front_left_wheel"), "it has no moving joint at all", False),
