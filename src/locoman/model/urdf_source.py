@@ -19,6 +19,7 @@ from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import coal
 import pinocchio as pin
 
 from locoman.errors import ModelError, PackageError
@@ -218,6 +219,15 @@ def _gist(lines: list[str]) -> str:
     return "; ".join(kept)
 
 
+_COLLISION_MESHES = coal.CachedMeshLoader()
+"""Collision meshes, read once per process (a file read again if it changed on disk), with
+the bounding volumes Coal's distances use."""
+_VISUAL_MESHES = coal.CachedMeshLoader(coal.BV_OBB)
+"""Visual meshes, read once per process: drawn and measured (their vertices), never given to
+a distance query, so their bounding-volume tree is the cheapest one Python can still read
+(2.3x faster to build than the default for Vega's 290 000 visual vertices)."""
+
+
 def parse_models(
     description: Description, root_joint: pin.JointModel | None = None
 ) -> tuple[pin.Model, pin.GeometryModel, pin.GeometryModel]:
@@ -230,8 +240,13 @@ def parse_models(
         model = pin.buildModelFromXML(xml) if root_joint is None else (
             pin.buildModelFromXML(xml, root_joint)
         )  # fmt: skip
-        collision = pin.buildGeomFromUrdfString(model, xml, pin.GeometryType.COLLISION)
-        return model, collision, pin.buildGeomFromUrdfString(model, xml, pin.GeometryType.VISUAL)
+        collision = pin.buildGeomFromUrdfString(
+            model, xml, pin.GeometryType.COLLISION, mesh_loader=_COLLISION_MESHES
+        )
+        visual = pin.buildGeomFromUrdfString(
+            model, xml, pin.GeometryType.VISUAL, mesh_loader=_VISUAL_MESHES
+        )
+        return model, collision, visual
 
     return _parsed(description, build)
 
