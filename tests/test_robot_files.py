@@ -115,7 +115,7 @@ REFUSALS = [
     ("pybullet", "kuka_iiwa/model.urdf", None, "1 chain from the root link", False),
     ("pybullet", "cube.urdf", None, "it has no moving joint (one rigid body)", False),
     ("hello-robot-stretch-urdf", "RE1V0/stretch_description_RE1V0_tool_none.urdf",
-     _STRETCH_WHEELS, "w_max", True),
+     _STRETCH_WHEELS, "cannot move the end effector in every direction", True),
 ]  # fmt: skip
 """Files that are refused, and the words of the reason that blocks them."""
 

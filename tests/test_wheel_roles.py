@@ -54,6 +54,24 @@ def test_the_steering_joint_s_refusal_names_the_wheel_below_it(tmp_path):
     assert any("steer_joint" in n for n in robot.notes)
 
 
+def test_a_caster_s_wheel_named_as_a_driving_wheel_is_named_a_caster_s(tmp_path):
+    # PR2's base: each wheel turns below a swivel that turns without end
+    swivel = (
+        '<link name="swivel_link"><inertial><mass value="0.5"/><inertia ixx="1e-3" ixy="0" '
+        'ixz="0" iyy="1e-3" iyz="0" izz="1e-3"/></inertial></link>'
+        '<joint name="swivel_joint" type="continuous"><parent link="base_link"/><child '
+        'link="swivel_link"/><axis xyz="0 0 1"/></joint>'
+    )
+    path = _edited(tmp_path, "</robot>", swivel + "</robot>")
+    path.write_text(path.read_text().replace(
+        '<parent link="base_link"/><child link="wheel_right_link"/>',
+        '<parent link="swivel_link"/><child link="wheel_right_link"/>',
+    ))  # fmt: skip
+    with pytest.raises(JointError, match="'wheel_right_joint' .* turns on 'swivel_joint', a swivel "
+                       "without end about the vertical: it is a caster's wheel"):  # fmt: skip
+        load_robot_urdf(path, WHEELS)
+
+
 def test_a_wheel_at_the_end_of_a_leg_is_refused_naming_the_leg_joints(tmp_path):
     knee = (
         '<link name="knee_link"><inertial><mass value="0.5"/><inertia ixx="1e-3" ixy="0" '

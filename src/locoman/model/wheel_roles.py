@@ -88,6 +88,16 @@ def check_named_wheels(model: pin.Model, wheels: Iterable[str], source: str) -> 
                 parameter="wheels",
             )
         mounts = _mounts(model, jid)
+        swivels = [a for a in mounts if model.joints[a].nq == 2
+                   and abs(_world_axis(model, data, a)[2]) > VERTICAL]  # fmt: skip
+        if swivels:
+            raise JointError(
+                f"wheel joint '{name}' of {source} turns on '{model.names[swivels[0]]}', a swivel "
+                "without end about the vertical: it is a caster's wheel, and a base on casters "
+                "(PR2's powered casters) is not a differential drive; name the two wheels that "
+                "turn on the platform itself",
+                parameter="wheels",
+            )
         if len(mounts) > MAX_WHEEL_MOUNT:
             raise JointError(
                 f"wheel joint '{name}' of {source} hangs on {len(mounts)} joints "

@@ -59,8 +59,10 @@ class ConsistencyReport:
         if not self.reference.manipulability >= W_MIN:
             out.append(
                 f"the maximal manipulability w_max = {self.reference.manipulability:.3g} is below "
-                f"{W_MIN:g}: the end effector cannot move with these arm joints; choose another "
-                "end-effector frame or unlock the arm's joints"
+                f"{W_MIN:g}: the arm's joints cannot move the end effector in every direction "
+                "of the task (its Jacobian is singular at the most manipulable configuration "
+                "found); choose another end-effector frame (one off the last joint's axis) or "
+                "unlock the arm's joints"
             )
         if self.axle_gap < AXLE_CLEARANCE:
             out.append(
