@@ -72,3 +72,18 @@ def test_the_geometry_s_track_is_taken_when_no_track_is_given(tmp_path):
     options = expand(spec_from_dict({"base": {"robot": str(write(tmp_path)), "wheels": WHEELS}}))
     robot, _ = run_robot(options[0].options)
     assert 2.0 * robot.constraints.half_track == pytest.approx(2.0 * (B + 0.01), abs=1e-9)
+
+
+def test_the_cli_refuses_a_robot_axis_in_one_line_before_any_run(tmp_path, capsys):
+    from locoman.cli import main
+
+    arm = tmp_path / "arm.urdf"
+    arm.write_text('<robot name="arm"><link name="base_link"/></robot>')
+    spec = tmp_path / "robots.toml"
+    spec.write_text(f'[base]\nduration = 0.2\n[grid]\nrobot = ["{arm}", "tiago"]\n')
+    code = main(["sweep", str(spec), "--out", str(tmp_path / "out"), "--workers", "1"])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2
+    assert err[-1].startswith("locoman: error: sweep spec ") and f"robot = '{arm}'" in err[-1]
+    assert "has no driving wheels: it has no moving joint" in err[-1]
+    assert not (tmp_path / "out" / "runs.parquet").exists()
