@@ -66,7 +66,7 @@ REFUSALS = [
     ("example-robot-data", "ur_description/urdf/ur5_robot.urdf", None,
      "has no driving wheels: none of its 6 moving joints", False),
     ("example-robot-data", "panda_description/urdf/panda.urdf", None,
-     "arms or hands on a fixed base", False),
+     "arms or hands, no wheeled base", False),
     ("example-robot-data", "solo_description/robots/solo12.urdf", None,
      "4 of them hanging down: legs", False),
     ("example-robot-data", "go1_description/urdf/go1.urdf", None, "hanging down: legs", False),

@@ -127,5 +127,5 @@ def test_an_arm_without_wheels_is_named_an_arm_on_a_fixed_base(tmp_path):
         'effort="1" velocity="1"/></joint></robot>'
     )
     with pytest.raises(ParameterError, match="has no driving wheels: none of its 2 moving joints .*"
-                       "1 chain from the root link: arms or hands on a fixed base"):  # fmt: skip
+                       "1 chain from the root link: arms or hands, no wheeled base"):  # fmt: skip
         load_own_base_robot(str(path))

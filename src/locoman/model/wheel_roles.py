@@ -137,7 +137,7 @@ def _limbs(model: pin.Model, data: pin.Data) -> str:
     chains = f"{len(tops)} chain{'s' if len(tops) != 1 else ''} from the root link"
     if down >= 2:
         return f"{chains}, {down} of them hanging down: legs"
-    return f"{chains}: {'arms or hands on a fixed base' if longest >= 2 else 'single joints'}"
+    return f"{chains}: {'arms or hands, no wheeled base' if longest >= 2 else 'single joints'}"
 
 
 def describe_without_wheels(model: pin.Model, source: str, fixed: Iterable[str] = ()) -> str:
