@@ -39,6 +39,7 @@ from locoman.sim.plants.mujoco_model import (
     build_mujoco_model,
 )
 from locoman.sim.plants.mujoco_motors import MujocoMotors, wheel_inverse_inertia
+from locoman.sim.plants.mujoco_robot import platform_floor
 from locoman.sim.plants.mujoco_warnings import MujocoWarnings
 from locoman.sim.plants.plant import OperatorAction, PlantState, SensorReading
 
@@ -140,6 +141,9 @@ class MujocoPlant:
         self._wheel_bodies = self.model.geom_bodyid[self.mj.wheel_geoms]
         self._wheel_axes = self.model.jnt_axis[self.model.dof_jntid[self.mj.joint_dofs[:2]]]
         self._radius = self.model.geom_size[self.mj.wheel_geoms, 0]
+        # the hand is in the controller's world, whose ground is the platform frame's plane;
+        # MuJoCo's floor is at z = 0, below a platform frame that is not on the ground
+        self._hand_lift = np.array([0.0, 0.0, -platform_floor(robot)])
 
     def _scale_platform(self, factor: float) -> None:
         """Scale the base body's mass and (principal) inertia, then MuJoCo's constants that
@@ -219,7 +223,7 @@ class MujocoPlant:
             return
         hand, velocity = self.spring.hand(action.targets(), self.period)
         lead = self.spring.damping / self.spring.stiffness
-        self.data.act[:] = hand + lead * velocity
+        self.data.act[:] = hand + self._hand_lift + lead * velocity
         self.data.ctrl[self._n :] = velocity
 
     def step(self, torques: np.ndarray, dt: float) -> None:

@@ -65,14 +65,20 @@ def _add_joint(body: mujoco.MjsBody, model: pin.Model, j: int) -> None:
             mj.range = [lo, hi]
 
 
+def platform_floor(robot: MobileManipulator) -> float:
+    """Return the height [m] of the floor the wheels stand on in the platform frame (<= 0
+    when the platform frame is above the ground, as Vega's ``base``)."""
+    model, axle = robot.model, robot.axle
+    ids = tuple(model.getJointId(w) for w in (robot.right_wheel, robot.left_wheel))
+    return floor_height(model, ids, axle.centres, axle.radius)
+
+
 def platform_supports(robot: MobileManipulator) -> tuple[float, list[Support]]:
     """Return (floor height in the platform frame [m], the platform's supports on it).
 
     :raises ModelError: nothing of the platform touches the floor beside the wheels.
     """
-    model, axle = robot.model, robot.axle
-    ids = tuple(model.getJointId(w) for w in (robot.right_wheel, robot.left_wheel))
-    floor = floor_height(model, ids, axle.centres, axle.radius)
+    floor = platform_floor(robot)
     for geometry in (robot.collision_model, robot.visual_model):
         supports = find_supports(geometry, 1, floor)
         if supports:
