@@ -1,7 +1,8 @@
 """The paper's platform controller: estimator, outer loop, linearizing law (section 4).
 
 It drives the wheels only; the arm is the operator's: its torques are zero, or in the
-paper's free mode they compensate gravity only (:class:`GravityCompensation`).
+paper's free mode they compensate gravity (:class:`GravityCompensation`), and a redundant
+arm's null space is held at the preferred configuration (:class:`FreeModeArm`).
 """
 
 from __future__ import annotations
@@ -14,6 +15,7 @@ from locoman.model.robot import MobileManipulator
 
 from .command import Command
 from .estimator import HandEstimator
+from .free_mode import FreeModeArm
 from .gravity_compensation import GravityCompensation
 from .measurement import MeasurementFaults
 from .odometry import make_odometry
@@ -44,7 +46,7 @@ class PaperController:
         period: float,
         link_faults: MeasurementFaults | None = None,
         dynamics: PlatformDynamics | None = None,
-        free_arm: GravityCompensation | None = None,
+        free_arm: GravityCompensation | FreeModeArm | None = None,
     ) -> None:
         self.robot = robot
         self.dynamics = dynamics or platform_dynamics_for(robot)

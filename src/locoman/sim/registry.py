@@ -136,12 +136,12 @@ def _mujoco(scenario, robot, reference):
 
 
 def _paper(scenario, robot, reference):
-    from locoman.control.gravity_compensation import GravityCompensation
+    from locoman.control.free_mode import FreeModeArm
     from locoman.control.paper_controller import PaperController
     from locoman.model.reference import check_turn_rate
 
     check_turn_rate(robot, reference.position_platform, scenario.speed)
-    free_arm = GravityCompensation(robot) if _pulls(scenario) else None
+    free_arm = FreeModeArm(robot, reference.arm_configuration) if _pulls(scenario) else None
     return PaperController(
         robot, reference, scenario.controller, scenario.estimator, scenario.loop.period,
         scenario.faults.link, free_arm=free_arm,

@@ -1,0 +1,105 @@
+r"""The arm in the paper's free mode, held in its null space at the preferred configuration.
+
+The paper's free mode compensates gravity only, so the operator moves the end point
+freely.  An arm with more joints than the end point has coordinates (TIAGo's torso and 7
+joints, Vega's torso and arm, Fetch's) then has a null space that nothing holds: the
+joints that do not move the end point drift under the platform's accelerations until
+they hit their stops.  Hand-guided redundant arms hold it with a posture impedance
+projected into the null space of the guided point (Khatib's dynamically consistent
+projection):
+
+.. math::
+    \tau_{arm} = g(q) + N^T \tau_0, \qquad
+    \tau_0 = -M\,\bigl(\omega^2 (q - q_r) + 2\zeta\omega\,\dot q\bigr), \qquad
+    N^T = I - J^T \bar J^T, \quad \bar J = M^{-1} J^T (J M^{-1} J^T)^{-1}
+
+with :math:`q_r` the preferred configuration (the one that defines :math:`P_r`),
+:math:`M` the arm's joint-space inertia and :math:`J` the guided point's translational
+Jacobian over the arm's joints, on the controller's own model at the measured joints.
+:math:`J \bar J^T = I` gives :math:`\bar J^T N^T \tau_0 = 0`: the hold accelerates no
+end-point coordinate, so the operator still feels only the arm's inertia and the end
+point is as free as in the paper; an arm without redundancy (the paper's planar
+2-link arm) has :math:`N = 0` and is gravity-compensated only.  Scaling by :math:`M`
+gives every null-space direction the same natural frequency :math:`\omega`.  The
+torques are clipped to the motors' rated efforts.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+from locoman.errors import ParameterError
+from locoman.model.robot import MobileManipulator
+
+from .gravity_compensation import GravityCompensation
+
+
+@dataclass(frozen=True)
+class PostureHold:
+    """Natural frequency and damping ratio of the free-mode arm's null-space hold."""
+
+    frequency: float = 5.0
+    """omega [rad/s]: 0.8 Hz, slower than the operator's hold, faster than the platform's
+    outer loop (2 rad/s); omega x the 10 ms control period is 0.05."""
+    damping_ratio: float = 1.0
+    """zeta: critically damped."""
+
+    def __post_init__(self) -> None:
+        for name in ("frequency", "damping_ratio"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value >= 0.0):
+                raise ParameterError(f"posture hold {name} must be finite and >= 0, got {value!r}")
+
+
+class FreeModeArm:
+    """Arm torques of the free mode: gravity, and the null-space hold at ``preferred``.
+
+    :param robot: the controller's robot model.
+    :param preferred: the preferred arm configuration q_r [rad; m if prismatic].
+    :param hold: the null-space hold's gains.
+    """
+
+    def __init__(
+        self, robot: MobileManipulator, preferred: np.ndarray, hold: PostureHold = PostureHold()
+    ) -> None:
+        preferred = np.asarray(preferred, dtype=float)
+        if preferred.shape != (robot.n_arm,):
+            raise ParameterError(
+                f"the preferred configuration has {preferred.size} values, the arm "
+                f"{robot.n_arm} joints ({', '.join(robot.arm_joints)})"
+            )
+        self.robot, self.preferred, self.hold = robot, preferred, hold
+        self.gravity = GravityCompensation(robot)
+        self.data = robot.model.createData()
+        self.rows = slice(0, 2) if robot.task == "planar" else slice(0, 3)
+        effort = np.array(robot.model.effortLimit, dtype=float)[robot.arm_v]
+        self.effort = np.where((effort > 0.0) & (effort < 1e300), effort, np.inf)
+
+    def null_space_torques(self, arm_positions: np.ndarray, arm_rates: np.ndarray) -> np.ndarray:
+        """Return N^T tau_0, the hold's (n_arm,) joint torques at the measured joints."""
+        robot, hold = self.robot, self.hold
+        q = self.gravity.q
+        arm = robot.arm_v
+        mass = pin.crba(robot.model, self.data, q)
+        mass = np.triu(mass) + np.triu(mass, 1).T  # crba fills the upper triangle
+        mass = mass[np.ix_(arm, arm)]
+        jacobian = pin.computeFrameJacobian(
+            robot.model, self.data, q, robot.guided_frame_id, pin.LOCAL_WORLD_ALIGNED
+        )[self.rows][:, arm]
+        error = np.asarray(arm_positions, dtype=float) - self.preferred
+        w = hold.frequency
+        tau0 = -mass @ (w * w * error + 2.0 * hold.damping_ratio * w * np.asarray(arm_rates))
+        inverse_jt = np.linalg.solve(mass, jacobian.T)  # M^-1 J^T
+        task_inertia_inv = jacobian @ inverse_jt  # J M^-1 J^T
+        dyn_inverse = inverse_jt @ np.linalg.pinv(task_inertia_inv)  # J-bar
+        return tau0 - jacobian.T @ (dyn_inverse.T @ tau0)
+
+    def torques(self, arm_positions: np.ndarray, arm_rates: np.ndarray) -> np.ndarray:
+        """Return the (n_arm,) joint torques [N m]: gravity plus the hold, within the efforts."""
+        tau = self.gravity.torques(arm_positions, arm_rates)
+        tau = tau + self.null_space_torques(arm_positions, arm_rates)
+        return np.clip(tau, -self.effort, self.effort)
