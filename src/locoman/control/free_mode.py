@@ -20,8 +20,26 @@ Jacobian over the arm's joints, on the controller's own model at the measured jo
 end-point coordinate, so the operator still feels only the arm's inertia and the end
 point is as free as in the paper; an arm without redundancy (the paper's planar
 2-link arm) has :math:`N = 0` and is gravity-compensated only.  Scaling by :math:`M`
-gives every null-space direction the same natural frequency :math:`\omega`.  The
-torques are clipped to the motors' rated efforts.
+gives every null-space direction the same natural frequency :math:`\omega`.
+
+The end point's own motion is the operator's, and a pull can carry a joint onto its
+stop (TIAGo dual's shoulder is preferred 0.01 rad from its limit).  As hand-guiding
+modes do, the free mode keeps each joint off its limits with a soft wall over the
+last :data:`~locoman.model.reference.LIMIT_MARGIN` of the range, not projected (the
+operator feels it):
+
+.. math::
+    \tau_{wall,i} = -m_i\,\bigl(\omega_w^2\,\delta_i + 2\zeta\omega_w\,\dot q_i\bigr)
+    \quad\text{where } \delta_i \ne 0
+
+with :math:`m_i = 1/(M^{-1})_{ii}` the joint's inertia with the others free (the walls'
+time scale is then the same on every joint) and :math:`\delta_i` the signed depth into
+the band (negative in the lower limit's band, positive in the upper's).  In the same
+way a joint that moves faster than half its rated speed :math:`\dot q_{max,i}` is
+braked (speed monitoring, as hand guiding has it):
+:math:`-2\zeta\omega_w m_i\,\mathrm{sign}(\dot q_i)\max(0, |\dot q_i| - \dot q_{max,i}/2)`,
+so that a tug on a light wrist is taken up by the joints behind it before the wrist
+reaches its rated speed.  The torques are clipped to the motors' rated efforts.
 """
 
 from __future__ import annotations
@@ -33,6 +51,7 @@ import numpy as np
 import pinocchio as pin
 
 from locoman.errors import ParameterError
+from locoman.model.reference import LIMIT_MARGIN
 from locoman.model.robot import MobileManipulator
 
 from .gravity_compensation import GravityCompensation
@@ -46,10 +65,16 @@ class PostureHold:
     """omega [rad/s]: 0.8 Hz, slower than the operator's hold, faster than the platform's
     outer loop (2 rad/s); omega x the 10 ms control period is 0.05."""
     damping_ratio: float = 1.0
-    """zeta: critically damped."""
+    """zeta: critically damped (the hold's and the walls')."""
+    wall_frequency: float = 30.0
+    """omega_w [rad/s] of the joint-limit walls: omega_w x the 10 ms control period is 0.3,
+    stable with the torques held over the period."""
+    wall_band: float = LIMIT_MARGIN
+    """Width of the walls [rad; m if prismatic]: the margin the preferred configuration
+    keeps from every limit, so the walls leave it alone."""
 
     def __post_init__(self) -> None:
-        for name in ("frequency", "damping_ratio"):
+        for name in ("frequency", "damping_ratio", "wall_frequency", "wall_band"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0.0):
                 raise ParameterError(f"posture hold {name} must be finite and >= 0, got {value!r}")
@@ -78,6 +103,11 @@ class FreeModeArm:
         self.rows = slice(0, 2) if robot.task == "planar" else slice(0, 3)
         effort = np.array(robot.model.effortLimit, dtype=float)[robot.arm_v]
         self.effort = np.where((effort > 0.0) & (effort < 1e300), effort, np.inf)
+        lower, upper = robot.arm_limits()
+        self.wall_lower, self.wall_upper = lower + hold.wall_band, upper - hold.wall_band
+        self._joint_inertia = np.zeros(robot.n_arm)
+        speed = np.array(robot.model.velocityLimit, dtype=float)[robot.arm_v]
+        self.monitored_speed = np.where((speed > 0.0) & (speed < 1e300), 0.5 * speed, np.inf)
 
     def null_space_torques(self, arm_positions: np.ndarray, arm_rates: np.ndarray) -> np.ndarray:
         """Return N^T tau_0, the hold's (n_arm,) joint torques at the measured joints."""
@@ -93,13 +123,29 @@ class FreeModeArm:
         error = np.asarray(arm_positions, dtype=float) - self.preferred
         w = hold.frequency
         tau0 = -mass @ (w * w * error + 2.0 * hold.damping_ratio * w * np.asarray(arm_rates))
-        inverse_jt = np.linalg.solve(mass, jacobian.T)  # M^-1 J^T
+        inverse = np.linalg.inv(mass)
+        self._joint_inertia = 1.0 / np.diag(inverse)  # each joint's, the others free
+        inverse_jt = inverse @ jacobian.T  # M^-1 J^T
         task_inertia_inv = jacobian @ inverse_jt  # J M^-1 J^T
         dyn_inverse = inverse_jt @ np.linalg.pinv(task_inertia_inv)  # J-bar
         return tau0 - jacobian.T @ (dyn_inverse.T @ tau0)
 
+    def wall_torques(self, arm_positions: np.ndarray, arm_rates: np.ndarray) -> np.ndarray:
+        """Return the joint-limit walls' (n_arm,) torques (after :meth:`null_space_torques`,
+        whose joint inertias they use)."""
+        q = np.asarray(arm_positions, dtype=float)
+        depth = np.minimum(q - self.wall_lower, 0.0) + np.maximum(q - self.wall_upper, 0.0)
+        w, zeta = self.hold.wall_frequency, self.hold.damping_ratio
+        inside = depth != 0.0
+        rates = np.asarray(arm_rates, dtype=float)
+        wall = np.where(inside, -w * w * depth - 2.0 * zeta * w * rates, 0.0)
+        fast = np.sign(rates) * np.maximum(np.abs(rates) - self.monitored_speed, 0.0)
+        return self._joint_inertia * (wall - 2.0 * zeta * w * fast)
+
     def torques(self, arm_positions: np.ndarray, arm_rates: np.ndarray) -> np.ndarray:
-        """Return the (n_arm,) joint torques [N m]: gravity plus the hold, within the efforts."""
+        """Return the (n_arm,) joint torques [N m]: gravity, the hold and the walls, within
+        the motors' efforts."""
         tau = self.gravity.torques(arm_positions, arm_rates)
         tau = tau + self.null_space_torques(arm_positions, arm_rates)
+        tau = tau + self.wall_torques(arm_positions, arm_rates)
         return np.clip(tau, -self.effort, self.effort)
