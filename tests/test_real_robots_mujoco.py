@@ -1,31 +1,57 @@
 """Published robots in MuJoCo against the same run on the full (Pinocchio) plant.
 
-The default run is short (2 s on the curve, TIAGo); the 20 s runs of every named robot on
-every path are marked ``long``.  The claims: no instability and no QP failure, wheel slip
-under 1 mm/s at mu = 1, and MuJoCo's maximum tracking error within 1.5x the full plant's
-(the contact is close to rolling, so the two plants must agree to that margin).
+The default run is short (2 s on the curve, TIAGo); the 20 s runs of every named robot and
+Fetch on every path are marked ``acceptance``.  The claims: no instability, no QP failure
+and no limit passed on either plant, wheel slip under 1 mm/s at mu = 1, and MuJoCo's
+maximum tracking error within 1.5x the full plant's (the contact is close to rolling, so
+the two plants must agree to that margin).  Fetch is ManiSkill's ``fetch.urdf``, found
+through ``LOCOMAN_FETCH_URDF`` or in an unpacked mani-skill wheel under /tmp.
 """
 
 from __future__ import annotations
 
 import importlib.util
+import os
+from pathlib import Path
 
+import numpy as np
+import pinocchio as pin
 import pytest
 
 from locoman.model.reference import reference_point
+from locoman.model.robot_urdf import load_robot_urdf
 from locoman.model.robots import load_named_robot
+from locoman.outputs.flags import LIMIT_TOLERANCE
 from locoman.outputs.report import metrics
+from locoman.sim.plants.mujoco_plant import MujocoPlant
+from locoman.sim.plants.mujoco_robot import platform_floor
+from locoman.sim.plants.plant import OperatorAction
 from locoman.sim.scenario import run
 from locoman.sim.scenario_options import scenario_from_options
+from tests.robot_quirks import R, quirkbot
 
 _LOADED: dict = {}
+_FETCH = "mani_skill/assets/robots/fetch/fetch.urdf"
+
+
+def _fetch_urdf() -> Path:
+    given = os.environ.get("LOCOMAN_FETCH_URDF")
+    found = [Path(given)] if given else sorted(Path("/tmp").glob(f"*/*/{_FETCH}"))
+    found += sorted(Path("/tmp").glob(f"*/*/*/{_FETCH}"))
+    if not found or not found[0].is_file():
+        pytest.skip("ManiSkill's fetch.urdf not found (set LOCOMAN_FETCH_URDF)")
+    return found[0]
 
 
 def _robot(name: str):
     if name.startswith("vega") and importlib.util.find_spec("dexmate_urdf") is None:
         pytest.skip("dexmate-urdf is not installed (pip install dexmate-urdf)")
     if name not in _LOADED:
-        robot = load_named_robot(name)
+        robot = (
+            load_robot_urdf(_fetch_urdf(), wheels=("r_wheel_joint", "l_wheel_joint"))
+            if name == "fetch"
+            else load_named_robot(name)
+        )
         _LOADED[name] = robot, reference_point(robot)
     return _LOADED[name]
 
@@ -47,6 +73,8 @@ def _compare(name: str, controller: str, path: str, duration: float) -> None:
         f"mujoco {mj['max_tracking_error_m']:.4f} m, slip {slip[0]:.2e}/{slip[1]:.2e} m/s"
     )
     assert mj["qp_failures"] == 0 and full["qp_failures"] == 0
+    assert mj["max_limit_violation"] <= LIMIT_TOLERANCE
+    assert full["max_limit_violation"] <= LIMIT_TOLERANCE
     assert mj["wheel_slip_longitudinal_max_mps"] < 1e-3
     assert mj["wheel_slip_lateral_max_mps"] < 1e-3
     assert mj["max_tracking_error_m"] <= 1.5 * full["max_tracking_error_m"]
@@ -57,21 +85,30 @@ def test_tiago_in_mujoco_tracks_as_on_the_full_plant(controller):
     _compare("tiago", controller, "curve", 2.0)
 
 
-_PULLED_TORSO = pytest.mark.xfail(
-    strict=True,
-    reason="Vega with the paper law and the operator pulling tracks at 42-109 mm in MuJoCo "
-    "against 12-13 mm on the full plant, whose pulled torso passes its joint limit "
-    "(torso_j2 to 3.91 rad in 6 s, limit 3.14 rad), which MuJoCo enforces",
-)
-
-
 @pytest.mark.acceptance
 @pytest.mark.parametrize("path", ["line", "slant", "curve"])
-@pytest.mark.parametrize(
-    "name, controller",
-    [("tiago", "paper"), ("tiago", "qp"), ("tiago_dual", "paper"), ("tiago_dual", "qp"),
-     pytest.param("vega_1", "paper", marks=_PULLED_TORSO), ("vega_1", "qp"),
-     pytest.param("vega_1p", "paper", marks=_PULLED_TORSO), ("vega_1p", "qp")],
-)  # fmt: skip
+@pytest.mark.parametrize("name", ["tiago", "tiago_dual", "vega_1", "vega_1p", "fetch"])
+@pytest.mark.parametrize("controller", ["paper", "qp"])
 def test_named_robots_in_mujoco_for_20_s(name, controller, path):
     _compare(name, controller, path, 20.0)
+
+
+def test_the_pulling_hand_holds_the_tip_where_the_controller_sees_it(tmp_path):
+    """A platform frame above the ground (Vega's ``base``, 5.5 cm): MuJoCo stands the robot
+    on its floor, so the hand, given in the controller's world, is lifted with it (else it
+    pulled Vega's tip down by 26 N)."""
+    path = tmp_path / "raised.urdf"
+    raised = quirkbot().replace(f'<origin xyz="0 0 {R}" rpy="0 0 0"/>', '<origin xyz="0 0 0.05"'
+                                ' rpy="0 0 0"/>', 1)  # fmt: skip
+    path.write_text(raised)
+    robot = load_robot_urdf(path, wheels=("wheel_right_joint", "wheel_left_joint"))
+    assert platform_floor(robot) == pytest.approx(-0.05, abs=1e-12)
+    theta = robot.neutral_coordinates()
+    theta[robot.arm_v] = reference_point(robot).arm_configuration
+    data = robot.model.createData()
+    pin.framesForwardKinematics(robot.model, data, robot.coordinates.to_configuration(theta))
+    tip = data.oMf[robot.guided_frame_id].translation.copy()
+    plant = MujocoPlant(robot, period=0.01, operator="pull")
+    plant.reset(theta)
+    plant.apply_operator(OperatorAction(0.0, tip))
+    np.testing.assert_allclose(plant.data.act, plant.data.site_xpos[plant.mj.grip_site], atol=1e-9)

@@ -106,14 +106,16 @@ class FreeModeArm:
         lower, upper = robot.arm_limits()
         self.wall_lower, self.wall_upper = lower + hold.wall_band, upper - hold.wall_band
         self._joint_inertia = np.zeros(robot.n_arm)
+        self._theta = robot.neutral_coordinates()  # the platform level, as the controller has it
         speed = np.array(robot.model.velocityLimit, dtype=float)[robot.arm_v]
         self.monitored_speed = np.where((speed > 0.0) & (speed < 1e300), 0.5 * speed, np.inf)
 
     def null_space_torques(self, arm_positions: np.ndarray, arm_rates: np.ndarray) -> np.ndarray:
         """Return N^T tau_0, the hold's (n_arm,) joint torques at the measured joints."""
         robot, hold = self.robot, self.hold
-        q = self.gravity.q
         arm = robot.arm_v
+        self._theta[arm] = arm_positions
+        q = robot.coordinates.to_configuration(self._theta)
         mass = pin.crba(robot.model, self.data, q)
         mass = np.triu(mass) + np.triu(mass, 1).T  # crba fills the upper triangle
         mass = mass[np.ix_(arm, arm)]
@@ -131,8 +133,8 @@ class FreeModeArm:
         return tau0 - jacobian.T @ (dyn_inverse.T @ tau0)
 
     def wall_torques(self, arm_positions: np.ndarray, arm_rates: np.ndarray) -> np.ndarray:
-        """Return the joint-limit walls' (n_arm,) torques (after :meth:`null_space_torques`,
-        whose joint inertias they use)."""
+        """Return the joint-limit walls' and the speed brake's (n_arm,) torques (called after
+        :meth:`null_space_torques` at the same joints, whose joint inertias they use)."""
         q = np.asarray(arm_positions, dtype=float)
         depth = np.minimum(q - self.wall_lower, 0.0) + np.maximum(q - self.wall_upper, 0.0)
         w, zeta = self.hold.wall_frequency, self.hold.damping_ratio
