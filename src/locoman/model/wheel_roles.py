@@ -12,6 +12,7 @@ wheels were named: the joints that could be wheels, or why it has none (an arm, 
 
 from __future__ import annotations
 
+import xml.etree.ElementTree as ET
 from collections.abc import Iterable
 
 import numpy as np
@@ -87,6 +88,16 @@ def check_named_wheels(model: pin.Model, wheels: Iterable[str], source: str) -> 
                 parameter="wheels",
             )
         mounts = _mounts(model, jid)
+        swivels = [a for a in mounts if model.joints[a].nq == 2
+                   and abs(_world_axis(model, data, a)[2]) > VERTICAL]  # fmt: skip
+        if swivels:
+            raise JointError(
+                f"wheel joint '{name}' of {source} turns on '{model.names[swivels[0]]}', a swivel "
+                "without end about the vertical: it is a caster's wheel, and a base on casters "
+                "(PR2's powered casters) is not a differential drive; name the two wheels that "
+                "turn on the platform itself",
+                parameter="wheels",
+            )
         if len(mounts) > MAX_WHEEL_MOUNT:
             raise JointError(
                 f"wheel joint '{name}' of {source} hangs on {len(mounts)} joints "
@@ -95,6 +106,22 @@ def check_named_wheels(model: pin.Model, wheels: Iterable[str], source: str) -> 
                 "bases, whose two driving wheels turn on one axle fixed to the platform",
                 parameter="wheels",
             )
+
+
+def frictionless_links(root: ET.Element) -> set[str]:
+    """Return the links whose Gazebo contact model in a parsed URDF ``root`` has a friction
+    coefficient ``mu1`` or ``mu2`` of 0: how descriptions simulate mecanum and omni wheels
+    without modelling their rollers (TIAGo Pro's), and frictionless casters."""
+    links = set()
+    for gazebo in root.iter("gazebo"):
+        for tag in ("mu1", "mu2"):
+            for element in gazebo.iter(tag):
+                try:
+                    if float((element.text or "").strip()) == 0.0:
+                        links.add(gazebo.get("reference", ""))
+                except ValueError:
+                    continue
+    return links
 
 
 def _limbs(model: pin.Model, data: pin.Data) -> str:
@@ -110,7 +137,7 @@ def _limbs(model: pin.Model, data: pin.Data) -> str:
     chains = f"{len(tops)} chain{'s' if len(tops) != 1 else ''} from the root link"
     if down >= 2:
         return f"{chains}, {down} of them hanging down: legs"
-    return f"{chains}: {'arms or hands on a fixed base' if longest >= 2 else 'single joints'}"
+    return f"{chains}: {'arms or hands, no wheeled base' if longest >= 2 else 'single joints'}"
 
 
 def describe_without_wheels(model: pin.Model, source: str, fixed: Iterable[str] = ()) -> str:
