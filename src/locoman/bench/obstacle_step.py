@@ -69,7 +69,8 @@ def bench_obstacle_step(
     """Return the QP step's median time [us] without obstacles and with ``counts`` pillars in
     a room and near, each over the step without obstacles (``_over_0``) and over
     ``computeAllTerms`` timed in the same passes (``_over_cat``), with the mean collision
-    rows and Coal calls per step."""
+    rows and Coal calls per step and the collision limit's parts (``_broad_phase_us``: the
+    broad phase; ``_coal_and_rows_us``: Coal's calls, their results and the rows)."""
     robot = load_robot(arm)
     reference = reference_point(robot)
     controllers = _controllers(robot, reference, counts)
@@ -101,6 +102,9 @@ def bench_obstacle_step(
             result[f"{key}_over_cat"] = step[name] / cat
             result[f"collision_rows_{n}_obstacles{world}_mean"] = rows[name] / steps
             result[f"coal_calls_{n}_obstacles{world}_mean"] = calls[name] / steps
+        for world in ("_room", ""):
+            parts = _collision_parts(controllers[f"{n}{world}"], samples)
+            result.update({f"qp_step_{n}_obstacles{world}_{k}_us": us for k, us in parts.items()})
         result[f"qp_step_{n}_obstacles_python_us"] = step[f"{n}_python"]
         result[f"qp_step_{n}_obstacles_python_over_0"] = step[f"{n}_python"] / step["0_python"]
     return result
@@ -132,3 +136,27 @@ def _time_obstacle_steps(controllers: dict, samples, repeats: int) -> tuple[dict
             if block:
                 timed["model"].append(clock() - t0)
     return timed, rows, calls
+
+
+def _collision_parts(controller, samples) -> dict:
+    """Return the collision limit's share of the compiled step [us], medians over the cycle:
+    the broad phase (one kernel call), and the rest of its update (placing the geometry,
+    Coal's calls and their results, the rows' kernel)."""
+    from locoman.control.qp import collision_kernels as ck
+
+    compiled = controller.compiled
+    collision, state = compiled.collision, controller.state
+    clock = time.perf_counter
+    broad, update = [], []
+    for q, v in samples * 2:
+        compiled.update(q, v)
+        t0 = clock()
+        ck.candidates(q, collision.limit.time, collision.ints, collision.floats,
+                      collision._candidates)  # fmt: skip
+        t1 = clock()
+        collision.update(state, *compiled._collision_rows)
+        t2 = clock()
+        broad.append(t1 - t0)
+        update.append(t2 - t1)
+    broad_us, update_us = 1e6 * float(np.median(broad)), 1e6 * float(np.median(update))
+    return {"broad_phase": broad_us, "coal_and_rows": max(update_us - broad_us, 0.0)}
