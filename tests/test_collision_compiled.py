@@ -54,7 +54,7 @@ def _controller_near_obstacles(arm: str, seed: int):
     return controller, q, v
 
 
-@pytest.mark.parametrize("arm", ["puma", "planar2", "panda"])
+@pytest.mark.parametrize("arm", ["puma", "planar2", "panda", "kinova"])
 @pytest.mark.parametrize("seed", [1, 2, 3])
 def test_the_compiled_collision_rows_equal_the_python_limit(arm, seed):
     controller, q, v = _controller_near_obstacles(arm, seed)
@@ -80,8 +80,8 @@ def test_a_step_with_obstacles_stays_on_the_compiled_path():
     assert step.found and step.problem is controller.compiled
 
 
-@pytest.mark.parametrize("arm", ["puma", "panda"])
-def test_the_broad_phase_keeps_every_pair_coal_finds_close(arm):
+@pytest.mark.parametrize(("arm", "states"), [("puma", 40), ("panda", 40), ("kinova", 6)])
+def test_the_broad_phase_keeps_every_pair_coal_finds_close(arm, states):
     """Against Coal over every pair at random states (and times): no pair closer than its
     influence distance is ruled out, and far pairs are ruled out."""
     controller, q, _ = _controller_near_obstacles(arm, 7)
@@ -91,7 +91,7 @@ def test_the_broad_phase_keeps_every_pair_coal_finds_close(arm):
     rng = np.random.default_rng(11)
     data = robot.model.createData()
     close_seen, ruled_out = 0, 0
-    for _ in range(40):
+    for _ in range(states):  # the Kinova's meshes make Coal slow: fewer states
         theta = np.zeros(robot.model.nv)
         theta[:3] = rng.normal(0.0, 0.25, 3)
         theta[robot.arm_v] = rng.uniform(-2.0, 2.0, robot.n_arm)
@@ -107,7 +107,7 @@ def test_the_broad_phase_keeps_every_pair_coal_finds_close(arm):
                 close_seen += 1
                 assert position in kept, (position, d)
         ruled_out += len(collisions.pairs) - n
-    assert close_seen > 0 and ruled_out > 0.5 * 40 * len(collisions.pairs)
+    assert close_seen > 0 and ruled_out > 0.5 * states * len(collisions.pairs)
 
 
 def test_coal_gives_the_same_witness_points_whatever_came_before():
