@@ -6,12 +6,12 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 import pytest
-from conftest import assert_close, random_coordinates
+from conftest import assert_close
 from test_qp_in_place import assert_same_qp
-from test_qp_problem import setup
+from test_qp_problem import controller_at
 
-from locoman.control.qp import QpSettings, build_controller, solve_qp
 from locoman.control.qp import collision_kernels as ck
+from locoman.control.qp import solve_qp
 from locoman.control.qp.solvers import DaqpBackend
 from locoman.model.obstacles import Obstacle
 
@@ -36,20 +36,7 @@ def _world(robot, q) -> list[Obstacle]:
 
 
 def _controller_near_obstacles(arm: str, seed: int):
-    robot, ref = setup(arm)
-    rng = np.random.default_rng(seed)
-    theta = random_coordinates(robot, rng)
-    lo, hi = robot.arm_limits()
-    theta[robot.arm_v] = np.clip(ref.arm_configuration + rng.normal(0, 0.2, robot.n_arm), lo, hi)
-    q = robot.coordinates.to_configuration(theta)
-    controller = build_controller(robot, ref, QpSettings(), 0.01, _world(robot, q))
-    v = controller.state.S @ rng.normal(0, 0.5, controller.state.nx)
-    controller.state.update(q, v)
-    controller.task("platform").set_target(rng.normal(0, 1.0, 2))
-    p = controller.state.frame_position(robot.ee_frame_id)
-    controller.task("end_effector").set_target(
-        p + rng.normal(0, 0.02, 3), rng.normal(0, 0.1, 3), np.zeros(3)
-    )
+    controller, q, v = controller_at(arm, seed, world=_world)
     controller.limits["collision"].time = 0.4  # the sliding box has moved
     return controller, q, v
 

@@ -31,15 +31,17 @@ def setup(arm: str):
     return robot, reference_point(robot)
 
 
-def controller_at(arm: str, seed: int, **settings):
-    """Return a controller updated at a random consistent state, with targets that need effort."""
+def controller_at(arm: str, seed: int, world=None, **settings):
+    """Return a controller updated at a random consistent state, with targets that need effort
+    (and the obstacles ``world(robot, q)`` returns for that state, if given)."""
     robot, ref = setup(arm)
-    controller = build_controller(robot, ref, QpSettings(**settings))
     rng = np.random.default_rng(seed)
     theta = random_coordinates(robot, rng)
     lo, hi = robot.arm_limits()
     theta[robot.arm_v] = np.clip(ref.arm_configuration + rng.normal(0, 0.2, robot.n_arm), lo, hi)
     q = robot.coordinates.to_configuration(theta)
+    obstacles = world(robot, q) if world is not None else ()
+    controller = build_controller(robot, ref, QpSettings(**settings), 0.01, obstacles)
     v = controller.state.S @ rng.normal(0, 0.5, controller.state.nx)
     controller.state.update(q, v)
     controller.task("platform").set_target(rng.normal(0, 1.0, 2))
