@@ -6,12 +6,12 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 import pytest
-from conftest import assert_close, random_coordinates
+from conftest import assert_close
 from test_qp_in_place import assert_same_qp
-from test_qp_problem import setup
+from test_qp_problem import controller_at
 
-from locoman.control.qp import QpSettings, build_controller, solve_qp
 from locoman.control.qp import collision_kernels as ck
+from locoman.control.qp import solve_qp
 from locoman.control.qp.solvers import DaqpBackend
 from locoman.model.obstacles import Obstacle
 
@@ -36,25 +36,12 @@ def _world(robot, q) -> list[Obstacle]:
 
 
 def _controller_near_obstacles(arm: str, seed: int):
-    robot, ref = setup(arm)
-    rng = np.random.default_rng(seed)
-    theta = random_coordinates(robot, rng)
-    lo, hi = robot.arm_limits()
-    theta[robot.arm_v] = np.clip(ref.arm_configuration + rng.normal(0, 0.2, robot.n_arm), lo, hi)
-    q = robot.coordinates.to_configuration(theta)
-    controller = build_controller(robot, ref, QpSettings(), 0.01, _world(robot, q))
-    v = controller.state.S @ rng.normal(0, 0.5, controller.state.nx)
-    controller.state.update(q, v)
-    controller.task("platform").set_target(rng.normal(0, 1.0, 2))
-    p = controller.state.frame_position(robot.ee_frame_id)
-    controller.task("end_effector").set_target(
-        p + rng.normal(0, 0.02, 3), rng.normal(0, 0.1, 3), np.zeros(3)
-    )
+    controller, q, v = controller_at(arm, seed, world=_world)
     controller.limits["collision"].time = 0.4  # the sliding box has moved
     return controller, q, v
 
 
-@pytest.mark.parametrize("arm", ["puma", "planar2", "panda"])
+@pytest.mark.parametrize("arm", ["puma", "planar2", "panda", "kinova"])
 @pytest.mark.parametrize("seed", [1, 2, 3])
 def test_the_compiled_collision_rows_equal_the_python_limit(arm, seed):
     controller, q, v = _controller_near_obstacles(arm, seed)
@@ -80,8 +67,8 @@ def test_a_step_with_obstacles_stays_on_the_compiled_path():
     assert step.found and step.problem is controller.compiled
 
 
-@pytest.mark.parametrize("arm", ["puma", "panda"])
-def test_the_broad_phase_keeps_every_pair_coal_finds_close(arm):
+@pytest.mark.parametrize(("arm", "states"), [("puma", 40), ("panda", 40), ("kinova", 6)])
+def test_the_broad_phase_keeps_every_pair_coal_finds_close(arm, states):
     """Against Coal over every pair at random states (and times): no pair closer than its
     influence distance is ruled out, and far pairs are ruled out."""
     controller, q, _ = _controller_near_obstacles(arm, 7)
@@ -91,7 +78,7 @@ def test_the_broad_phase_keeps_every_pair_coal_finds_close(arm):
     rng = np.random.default_rng(11)
     data = robot.model.createData()
     close_seen, ruled_out = 0, 0
-    for _ in range(40):
+    for _ in range(states):  # the Kinova's meshes make Coal slow: fewer states
         theta = np.zeros(robot.model.nv)
         theta[:3] = rng.normal(0.0, 0.25, 3)
         theta[robot.arm_v] = rng.uniform(-2.0, 2.0, robot.n_arm)
@@ -107,7 +94,7 @@ def test_the_broad_phase_keeps_every_pair_coal_finds_close(arm):
                 close_seen += 1
                 assert position in kept, (position, d)
         ruled_out += len(collisions.pairs) - n
-    assert close_seen > 0 and ruled_out > 0.5 * 40 * len(collisions.pairs)
+    assert close_seen > 0 and ruled_out > 0.5 * states * len(collisions.pairs)
 
 
 def test_coal_gives_the_same_witness_points_whatever_came_before():
