@@ -12,11 +12,11 @@ from locoman.applications.carry.choices import (
     RUN_OPTIONS,
     SLAVE_PLATFORMS,
 )
+from locoman.applications.command import chosen_arm
 from locoman.applications.options import (
     add_obstacle_option,
     add_robot_options,
     add_run_options,
-    chosen_arm,
     load_robot_of,
     run_values,
 )

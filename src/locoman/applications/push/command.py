@@ -5,10 +5,10 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from locoman.applications.command import chosen_arm
 from locoman.applications.options import (
     add_robot_options,
     add_run_options,
-    chosen_arm,
     load_robot_of,
     run_values,
 )
