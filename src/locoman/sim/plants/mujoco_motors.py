@@ -17,13 +17,18 @@ in one of two modes:
   an affine velocity bias that the ``implicitfast`` integrator treats implicitly.
 
 An arm motor is in voltage mode when its command lies beyond the line at ω_k.  A wheel
-motor is in voltage mode also when a *free* wheel (one that has lost its grip: its own
-inertia only) could reach the line within the period under the command: with the line
+motor is in voltage mode also when it has lost its grip (it slips faster than
+:data:`GRIP_SLIP` at the period's start, or its grip is not known) and, free (its own
+inertia only), could reach the line within the period under the command: with the line
 applied once a period from ω_k, such a wheel (2.9e-3 kg m², 20 N m) would overshoot by
 τ_s T / I = 69 rad/s and oscillate; in voltage mode it settles at ω_0 and never passes
-it.  Within a voltage-mode period the torque differs from the command by
-(τ_s/ω_0)(ω̄ − ω): on the floor, with the platform's inertia behind the wheel, a few
-per cent of it, about zero on average over the period.
+it.  A gripping wheel has the platform's inertia behind it and stays in torque mode: the
+implicit bias of voltage mode acts on the wheel's own inertia in MuJoCo's velocity update,
+h τ_s/ω_0 = 1e-3 kg m² at a 1 ms physics step, twenty times Stretch's 5.1e-5 kg m² wheel,
+so the floor's friction, solved for the true inertia, no longer held it: it slipped at
+0.4 m/s at μ = 1.  Within a voltage-mode period the supply is set again before every
+physics step from the joint's speed then (:meth:`MujocoMotors.refresh`), so the motor
+delivers the command wherever it lies within the line.
 """
 
 from __future__ import annotations
@@ -32,6 +37,9 @@ import mujoco
 import numpy as np
 
 from locoman.sim.plants.motors import MotorRatings
+
+GRIP_SLIP = 0.02
+"""[m/s] A wheel slipping slower than this at its floor contact grips."""
 
 
 class MujocoMotors:
@@ -64,22 +72,29 @@ class MujocoMotors:
         model.actuator_forcerange[actuators] = np.column_stack((-self._stall, self._stall))
         model.actuator_ctrllimited[actuators] = 0
         self.enabled = np.ones(len(actuators), dtype=bool)
+        self._voltage = np.zeros(len(actuators), dtype=bool)
+        self._command = np.zeros(len(actuators))
         self.reset()
 
     def reset(self) -> None:
         """Forget the last period's speeds (the robot is put at rest)."""
         self._last = None
 
-    def apply(self, data: mujoco.MjData, torques: np.ndarray) -> np.ndarray:
+    def apply(
+        self, data: mujoco.MjData, torques: np.ndarray, gripping: np.ndarray | None = None
+    ) -> np.ndarray:
         """Set the motors for the next control period; return which of them saturate.
 
-        Motors that are not :attr:`enabled` (a bolted-down platform's wheels) get nothing.
+        Motors that are not :attr:`enabled` (a bolted-down platform's wheels) get nothing;
+        ``gripping`` (one flag per motor; None: none known to grip) marks the wheels that
+        grip the floor, whose free spin-up is not predicted.
         """
         m, ids = self.model, self.ids
         torques = np.where(self.enabled, torques, 0.0)
         rates = data.qvel[self.dofs]
         _, saturated = self.ratings.saturate(torques, rates)
-        _, reach = self.ratings.saturate(torques, rates + self._swing * torques)
+        swing = self._swing if gripping is None else np.where(gripping, 0.0, self._swing)
+        _, reach = self.ratings.saturate(torques, rates + swing * torques)
         voltage = (saturated | reach) & (self._stall > 0.0)
         gain = np.where(voltage, self._stall, 1.0)
         m.actuator_gainprm[ids, 0] = np.where(self.enabled, gain, 0.0)
@@ -87,10 +102,32 @@ class MujocoMotors:
         change = 0.0 if self._last is None else rates - self._last
         self._last = rates.copy()
         middle = rates + 0.5 * change  # the period's mean speed if it changes as the last did
-        stall = np.where(voltage, self._stall, 1.0)
-        supply = np.clip((torques + self._slope * middle) / stall, -1.0, 1.0)
-        data.ctrl[ids] = np.where(voltage, supply, torques)
+        self._voltage, self._command = voltage & self.enabled, torques
+        data.ctrl[ids] = np.where(voltage, self._supply(torques, middle), torques)
         return saturated & self.enabled
+
+    @property
+    def any_voltage(self) -> bool:
+        """Return True if a motor is in voltage mode this period."""
+        return bool(self._voltage.any())
+
+    def refresh(self, data: mujoco.MjData) -> None:
+        """Set the voltage-mode motors' supply for the next physics step from the joints'
+        speeds now, so that they deliver the commanded torque wherever it lies within the
+        line (the drive's current loop is far faster than the control period).
+
+        Without it the period's supply, set from a predicted mean speed, is off by
+        (tau_s / omega_0) x the speed's change within the period: on a light robot whose
+        wheels alone would reach the line (Stretch: 5e-5 kg m^2 wheels), as large as the
+        command itself, which made the wheels slip at 0.4 m/s in MuJoCo at mu = 1.
+        """
+        voltage = self._voltage
+        rates = data.qvel[self.dofs[voltage]]
+        data.ctrl[self.ids[voltage]] = self._supply(self._command[voltage], rates, voltage)
+
+    def _supply(self, torques, rates, which=slice(None)) -> np.ndarray:
+        stall = np.where(self._stall[which] > 0.0, self._stall[which], 1.0)
+        return np.clip((torques + self._slope[which] * rates) / stall, -1.0, 1.0)
 
 
 def wheel_inverse_inertia(model: mujoco.MjModel, dofs: np.ndarray) -> np.ndarray:

@@ -38,7 +38,7 @@ from locoman.sim.plants.mujoco_model import (
     SceneAddition,
     build_mujoco_model,
 )
-from locoman.sim.plants.mujoco_motors import MujocoMotors, wheel_inverse_inertia
+from locoman.sim.plants.mujoco_motors import GRIP_SLIP, MujocoMotors, wheel_inverse_inertia
 from locoman.sim.plants.mujoco_warnings import MujocoWarnings
 from locoman.sim.plants.plant import OperatorAction, PlantState, SensorReading
 
@@ -140,6 +140,7 @@ class MujocoPlant:
         self._wheel_bodies = self.model.geom_bodyid[self.mj.wheel_geoms]
         self._wheel_axes = self.model.jnt_axis[self.model.dof_jntid[self.mj.joint_dofs[:2]]]
         self._radius = self.model.geom_size[self.mj.wheel_geoms, 0]
+        self._contact_force = np.zeros(6)
 
     def _scale_platform(self, factor: float) -> None:
         """Scale the base body's mass and (principal) inertia, then MuJoCo's constants that
@@ -238,12 +239,14 @@ class MujocoPlant:
             )
         m, d = self.model, self.data
         start = d.time
-        self.saturated = self.motors.apply(d, torques)
+        self.saturated = self.motors.apply(d, torques, self._gripping(torques))
         with self.warnings.collecting():
-            if self.scene:  # kinematic bodies move every physics step, not once a period
-                for _ in range(self.substeps):
-                    for addition in self.scene:
+            if self.scene or self.motors.any_voltage:  # set every physics step
+                for k in range(self.substeps):
+                    for addition in self.scene:  # kinematic bodies move every step
                         addition.advance(m, d)
+                    if k:
+                        self.motors.refresh(d)
                     mujoco.mj_step(m, d)
             else:
                 mujoco.mj_step(m, d, nstep=self.substeps)
@@ -283,6 +286,25 @@ class MujocoPlant:
             pose=self._pose(),
             wrench=None if self._wrench is None else data[self._wrench].copy(),
         )
+
+    def _gripping(self, torques: np.ndarray) -> np.ndarray:
+        """Return one flag per motor: the wheels that grip the floor now (each slips slower
+        than GRIP_SLIP and the traction both commands ask, sum |tau| / r, lies within the
+        friction mu N of both wheels' contacts: their sum, since at rest MuJoCo may put
+        the whole load on one of them), False for the arm's."""
+        m, d = self.model, self.data
+        wheels = self.mj.wheel_geoms[:2]
+        capacity = 0.0
+        force = self._contact_force
+        for i in range(d.ncon):
+            contact = d.contact[i]
+            if contact.geom1 in wheels or contact.geom2 in wheels:
+                mujoco.mj_contactForce(m, d, i, force)
+                capacity += contact.friction[0] * max(force[0], 0.0)
+        slow = np.abs(self.wheel_slip()).max(axis=1) <= GRIP_SLIP
+        grips = np.zeros(self._n, dtype=bool)
+        grips[:2] = slow & (np.sum(np.abs(torques[:2]) / self._radius[:2]) <= capacity)
+        return grips
 
     def wheel_slip(self) -> np.ndarray:
         """Return the (2, 2) slip [m/s]: (longitudinal, lateral) speed of each wheel's
