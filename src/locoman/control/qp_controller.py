@@ -99,8 +99,11 @@ class QpController:
         self._arm = robot.arm_v
 
     def reset(self, pose: np.ndarray, reading: SensorReading | None = None) -> None:
-        """Start the odometry at ``pose`` (x_c, y_c, phi) [m, rad]."""
+        """Start the odometry at ``pose`` (x_c, y_c, phi) [m, rad] (and the path's heading
+        afresh)."""
         self.odometry.reset(pose, reading)
+        if self._yaw is not None:
+            self._yaw.set_heading(None)
 
     def step(
         self,
@@ -127,8 +130,10 @@ class QpController:
         if self.told_target:
             targets = operator.targets()
             self._end_effector.set_target(*targets)
-            if self._yaw is not None:
-                self._yaw.set_heading(*path_heading(targets[1], targets[2], pose[2]))
+            if self._yaw is not None:  # the branch, forwards or backwards, chosen once
+                last = self._yaw.heading
+                near = pose[2] if last is None else last[0]
+                self._yaw.set_heading(*path_heading(targets[1], targets[2], near))
         if self._collision is not None:
             self._collision.time = t
         command = self.qp.step(q, self._S @ nu)
@@ -162,6 +167,10 @@ def path_heading(
 ) -> tuple[float | None, float]:
     """Return (the heading [rad] along the hand's path nearest ``phi``, forwards or
     backwards, and its turning rate [rad/s]); (None, 0) when the hand is (almost) still.
+
+    The controller passes its last heading as ``phi`` (the platform's own only at the
+    start), so the heading follows the path without switching between forwards and
+    backwards where the platform lags it by a right angle.
 
     The rate is the path's curvature times its speed, (v_x a_y - v_y a_x) / |v|^2.
     """
