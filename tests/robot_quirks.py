@@ -157,13 +157,13 @@ def write(folder: Path, name: str = "quirkbot.urdf", **quirks) -> Path:
 
 
 def write_wheel_stl(path: Path, radius: float = R, width: float = 0.03, sides: int = 48,
-                    turn: float = 0.0) -> None:  # fmt: skip
-    """Write a binary STL prism of ``sides`` faces approximating a wheel along z (``sides``
-    4 and ``turn`` pi/4: a block of half-side ``radius`` / sqrt(2))."""
+                    turn: float = 0.0, shift: float = 0.0) -> None:  # fmt: skip
+    """Write a binary STL prism of ``sides`` faces approximating a wheel along z, centred at
+    z = ``shift`` (``sides`` 4 and ``turn`` pi/4: a block of half-side ``radius`` / sqrt(2))."""
     ring = [(radius * math.cos(2 * math.pi * k / sides + turn),
              radius * math.sin(2 * math.pi * k / sides + turn))
             for k in range(sides)]  # fmt: skip
-    top, bottom = width / 2, -width / 2
+    top, bottom = shift + width / 2, shift - width / 2
     triangles = []
     for k in range(sides):
         (x0, y0), (x1, y1) = ring[k], ring[(k + 1) % sides]

@@ -113,6 +113,20 @@ def test_a_block_shaped_collision_mesh_is_passed_over_for_the_round_tread(tmp_pa
     assert any("4 of 12 directions" in n and "collision mesh" in n for n in robot.notes)
 
 
+def test_a_visual_tread_beyond_the_collision_block_needs_the_track(tmp_path):
+    """The round visual wheel 50 mm along the axle from a block 80 mm wide about the joint
+    (its 30 mm tread reaches 25 mm beyond the block, as Stretch RE1's reaches 11.7 mm): the
+    two geometries disagree where the wheel is, so the track is asked for; given, it loads
+    with the tread's radius."""
+    _wheel_meshes(tmp_path)
+    write_wheel_stl(tmp_path / "quirkbot_meshes" / "meshes" / "wheel.stl", shift=0.05)
+    with pytest.raises(ModelError, match=r"25\.0 mm beyond its collision geometry.*track=T"):
+        load(tmp_path, wheel_geometry="block")
+    robot = load(tmp_path, wheel_geometry="block", load_options={"track": 0.5})
+    assert_close(robot.wheel_radius, R, 1e-7, "radius at the tread")
+    assert_close(2 * robot.constraints.half_track, 0.5, 1e-12, "the given track")
+
+
 def test_a_wheel_without_a_round_tread_needs_its_radius_and_track(tmp_path):
     _wheel_meshes(tmp_path)
     with pytest.raises(ModelError, match="at their tread.*wheel_radius=R track=T"):

@@ -47,6 +47,11 @@ class WheelGeometry:
     source: str
     passed: tuple[str, ...] = ()
     """Meshes tried first and not measured, and why."""
+    outside: float = 0.0
+    """[m] How far a visual tread lies beyond the wheel's collision geometry along the axle
+    (0: within it, or no collision geometry)."""
+    span: tuple[float, float] = (0.0, 0.0)
+    """[m] The tread's extent along the axle, from the joint origin."""
 
 
 @dataclass(frozen=True)
@@ -73,13 +78,20 @@ class Axle:
 TREAD_BAND = 0.01
 """A mesh's tread: its points within this fraction of the largest radius about the axle."""
 
+TREAD_AGREEMENT = 1e-3
+"""[m] A visual tread may reach this far beyond the wheel's collision geometry along the
+axle; farther, the two geometries disagree where the wheel is and the track is asked for."""
+
 TREAD_SECTORS = 12
 """A tread is round when its points are found in every one of this many sectors around
 the axle (30 degrees each); a block's corners are found in four."""
 
 
-def _tread(obj: pin.GeometryObject, axis: np.ndarray) -> tuple[np.ndarray, float] | str:
-    """Return (tread centre, tread radius) of a mesh wheel, or why it has no round tread.
+def _tread(
+    obj: pin.GeometryObject, axis: np.ndarray
+) -> tuple[np.ndarray, float, tuple[float, float]] | str:
+    """Return (tread centre, tread radius, its extent along the axle) of a mesh wheel, or
+    why it has no round tread.
 
     The tread is where the wheel touches the floor whatever its angle: the points of
     largest radius about the axle, all the way round.  Its centre is the middle of those
@@ -101,8 +113,8 @@ def _tread(obj: pin.GeometryObject, axis: np.ndarray) -> tuple[np.ndarray, float
             f"its largest radius {largest:.4g} m is reached in {len(sectors)} of "
             f"{TREAD_SECTORS} directions around the axle, not all round (a block's corners?)"
         )
-    centre = axis * 0.5 * (along[tread].min() + along[tread].max())
-    return centre, largest
+    span = (float(along[tread].min()), float(along[tread].max()))
+    return axis * 0.5 * (span[0] + span[1]), largest, span
 
 
 def _geometry_of(obj: pin.GeometryObject, axis: np.ndarray) -> WheelGeometry | str | None:
@@ -116,7 +128,9 @@ def _geometry_of(obj: pin.GeometryObject, axis: np.ndarray) -> WheelGeometry | s
         return WheelGeometry(centre, float(shape.radius), "sphere")
     if isinstance(shape, coal.BVHModelBase) and shape.num_vertices > 0:
         tread = _tread(obj, axis)
-        return tread if isinstance(tread, str) else WheelGeometry(*tread, "mesh tread")
+        if isinstance(tread, str):
+            return tread
+        return WheelGeometry(tread[0], tread[1], "mesh tread", span=tread[2])
     return None
 
 
@@ -142,8 +156,26 @@ def wheel_geometry(
                 passed.append(f"{kind} mesh '{obj.name}': {found}")
             elif found is not None:
                 source = f"{kind} {found.source}"
-                return WheelGeometry(found.centre, found.radius, source, tuple(passed))
+                outside = _beyond_collision(geometries[0], jid, axis, found) if passed else 0.0
+                return WheelGeometry(
+                    found.centre, found.radius, source, tuple(passed), outside, found.span
+                )
     return WheelGeometry(np.zeros(3), None, "; ".join(passed) or "joint origin")
+
+
+def _beyond_collision(
+    collision: pin.GeometryModel, jid: int, axis: np.ndarray, tread: WheelGeometry
+) -> float:
+    """Return how far [m] a visual mesh's tread reaches beyond the extent along the axle of
+    the wheel's collision meshes (the ones passed over, a block's), 0 if within it."""
+    along = [np.asarray(o.geometry.vertices(), dtype=float) @ o.placement.rotation.T @ axis
+             + o.placement.translation @ axis
+             for o in collision.geometryObjects
+             if o.parentJoint == jid and isinstance(o.geometry, coal.BVHModelBase)]  # fmt: skip
+    if tread.source != "mesh tread" or not along:
+        return 0.0
+    low, high = min(a.min() for a in along), max(a.max() for a in along)
+    return float(max(low - tread.span[0], tread.span[1] - high, 0.0))
 
 
 def check_wheel_joint(model: pin.Model, name: str) -> int:
@@ -277,6 +309,17 @@ def _refuse_unmeasured(
         raise ModelError(f"track must be > 0 m, got {track!r}", parameter="track")
     unclear = [f"wheel '{n}': {g.source}" for n, g in zip(wheels, found, strict=True)
                if g.radius is None and g.source != "joint origin"]  # fmt: skip
+    apart = [f"wheel '{n}': its visual mesh's tread ({1e3 * g.span[0]:+.1f} to "
+             f"{1e3 * g.span[1]:+.1f} mm along the axle from the joint) reaches "
+             f"{1e3 * g.outside:.1f} mm beyond its collision geometry"
+             for n, g in zip(wheels, found, strict=True) if g.outside > TREAD_AGREEMENT]  # fmt: skip
+    if apart and track is None:
+        raise ModelError(
+            f"cannot tell the track of {source}: {'; '.join(apart)}: the description's two "
+            "geometries of the wheel disagree where it touches the floor; give the distance "
+            "between the treads [m] as track=T",
+            parameter="track",
+        )
     if unclear and (radius is None or track is None):
         raise ModelError(
             f"cannot measure the wheels of {source} at their tread ({'; '.join(unclear)}); give "
