@@ -312,7 +312,8 @@ def _refuse_unmeasured(
     apart = [f"wheel '{n}': its visual mesh's tread ({1e3 * g.span[0]:+.1f} to "
              f"{1e3 * g.span[1]:+.1f} mm along the axle from the joint) reaches "
              f"{1e3 * g.outside:.1f} mm beyond its collision geometry"
-             for n, g in zip(wheels, found, strict=True) if g.outside > TREAD_AGREEMENT]  # fmt: skip
+             for n, g in zip(wheels, found, strict=True)
+             if g.outside > TREAD_AGREEMENT]  # fmt: skip
     if apart and track is None:
         raise ModelError(
             f"cannot tell the track of {source}: {'; '.join(apart)}: the description's two "
