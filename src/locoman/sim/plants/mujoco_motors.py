@@ -26,9 +26,10 @@ it.  A gripping wheel has the platform's inertia behind it and stays in torque m
 implicit bias of voltage mode acts on the wheel's own inertia in MuJoCo's velocity update,
 h τ_s/ω_0 = 1e-3 kg m² at a 1 ms physics step, twenty times Stretch's 5.1e-5 kg m² wheel,
 so the floor's friction, solved for the true inertia, no longer held it: it slipped at
-0.4 m/s at μ = 1.  Within a voltage-mode period the supply is set again before every
-physics step from the joint's speed then (:meth:`MujocoMotors.refresh`), so the motor
-delivers the command wherever it lies within the line.
+0.4 m/s at μ = 1.  Within a voltage-mode period the torque differs from the command by
+(τ_s/ω_0)(ω̄ − ω): on the floor, with the platform's inertia behind the wheel, a few per
+cent of it, about zero on average over the period; a wheel in the air spins up only to
+about τ_c ω_0 / τ_s.
 """
 
 from __future__ import annotations
@@ -72,8 +73,6 @@ class MujocoMotors:
         model.actuator_forcerange[actuators] = np.column_stack((-self._stall, self._stall))
         model.actuator_ctrllimited[actuators] = 0
         self.enabled = np.ones(len(actuators), dtype=bool)
-        self._voltage = np.zeros(len(actuators), dtype=bool)
-        self._command = np.zeros(len(actuators))
         self.reset()
 
     def reset(self) -> None:
@@ -102,32 +101,12 @@ class MujocoMotors:
         change = 0.0 if self._last is None else rates - self._last
         self._last = rates.copy()
         middle = rates + 0.5 * change  # the period's mean speed if it changes as the last did
-        self._voltage, self._command = voltage & self.enabled, torques
         data.ctrl[ids] = np.where(voltage, self._supply(torques, middle), torques)
         return saturated & self.enabled
 
-    @property
-    def any_voltage(self) -> bool:
-        """Return True if a motor is in voltage mode this period."""
-        return bool(self._voltage.any())
-
-    def refresh(self, data: mujoco.MjData) -> None:
-        """Set the voltage-mode motors' supply for the next physics step from the joints'
-        speeds now, so that they deliver the commanded torque wherever it lies within the
-        line (the drive's current loop is far faster than the control period).
-
-        Without it the period's supply, set from a predicted mean speed, is off by
-        (tau_s / omega_0) x the speed's change within the period: on a light robot whose
-        wheels alone would reach the line (Stretch: 5e-5 kg m^2 wheels), as large as the
-        command itself, which made the wheels slip at 0.4 m/s in MuJoCo at mu = 1.
-        """
-        voltage = self._voltage
-        rates = data.qvel[self.dofs[voltage]]
-        data.ctrl[self.ids[voltage]] = self._supply(self._command[voltage], rates, voltage)
-
-    def _supply(self, torques, rates, which=slice(None)) -> np.ndarray:
-        stall = np.where(self._stall[which] > 0.0, self._stall[which], 1.0)
-        return np.clip((torques + self._slope[which] * rates) / stall, -1.0, 1.0)
+    def _supply(self, torques, rates) -> np.ndarray:
+        stall = np.where(self._stall > 0.0, self._stall, 1.0)
+        return np.clip((torques + self._slope * rates) / stall, -1.0, 1.0)
 
 
 def wheel_inverse_inertia(model: mujoco.MjModel, dofs: np.ndarray) -> np.ndarray:

@@ -241,12 +241,10 @@ class MujocoPlant:
         start = d.time
         self.saturated = self.motors.apply(d, torques, self._gripping(torques))
         with self.warnings.collecting():
-            if self.scene or self.motors.any_voltage:  # set every physics step
-                for k in range(self.substeps):
-                    for addition in self.scene:  # kinematic bodies move every step
+            if self.scene:  # kinematic bodies move every physics step, not once a period
+                for _ in range(self.substeps):
+                    for addition in self.scene:
                         addition.advance(m, d)
-                    if k:
-                        self.motors.refresh(d)
                     mujoco.mj_step(m, d)
             else:
                 mujoco.mj_step(m, d, nstep=self.substeps)
@@ -289,21 +287,21 @@ class MujocoPlant:
 
     def _gripping(self, torques: np.ndarray) -> np.ndarray:
         """Return one flag per motor: the wheels that grip the floor now (each slips slower
-        than GRIP_SLIP and the traction both commands ask, sum |tau| / r, lies within the
-        friction mu N of both wheels' contacts: their sum, since at rest MuJoCo may put
-        the whole load on one of them), False for the arm's."""
+        than GRIP_SLIP and its commanded traction |tau| / r lies within the friction mu N
+        of its contact; a wheel MuJoCo has not loaded yet, as one may be at the start, does
+        not grip), False for the arm's."""
         m, d = self.model, self.data
-        wheels = self.mj.wheel_geoms[:2]
-        capacity = 0.0
+        capacity = np.zeros(2)
         force = self._contact_force
         for i in range(d.ncon):
             contact = d.contact[i]
-            if contact.geom1 in wheels or contact.geom2 in wheels:
-                mujoco.mj_contactForce(m, d, i, force)
-                capacity += contact.friction[0] * max(force[0], 0.0)
+            for k, geom in enumerate(self.mj.wheel_geoms[:2]):
+                if geom in (contact.geom1, contact.geom2):
+                    mujoco.mj_contactForce(m, d, i, force)
+                    capacity[k] += contact.friction[0] * max(force[0], 0.0)
         slow = np.abs(self.wheel_slip()).max(axis=1) <= GRIP_SLIP
         grips = np.zeros(self._n, dtype=bool)
-        grips[:2] = slow & (np.sum(np.abs(torques[:2]) / self._radius[:2]) <= capacity)
+        grips[:2] = slow & (np.abs(torques[:2]) <= self._radius[:2] * capacity)
         return grips
 
     def wheel_slip(self) -> np.ndarray:
