@@ -61,20 +61,20 @@ def test_full_and_mujoco_plants_agree_when_the_wheels_roll():
 
 def test_low_friction_makes_the_wheels_slip_and_the_odometry_drift():
     """The curve at 0.3 m/s with 10 N m motors: at mu = 1 slip stays at the soft contact's
-    creep plus the wheel motors' switching near their line (measured 2.14 mm/s, voltage mode:
-    sim/plants/mujoco_motors.py) and odometry within 0.27 mm, bounds 50 % above; at mu = 0.05
-    the traction the law asks exceeds mu m g, the wheels spin (measured 1.9 m/s: the rim is
-    capped at the no-load 1.52 m/s) and dead reckoning is lost (measured 0.81 m)."""
+    creep (measured 0.17 mm/s: the gripping wheels' motors in torque mode,
+    sim/plants/mujoco_motors.py) and odometry within 0.072 mm, bounds 50 % above; at
+    mu = 0.05 the traction the law asks exceeds mu m g, the wheels spin (measured 1.9 m/s:
+    the rim is capped at the no-load 1.52 m/s) and dead reckoning is lost (measured 0.39 m)."""
     grip, ice = (
         _metrics(PlantSettings(kind="mujoco", operator="pull", contact=ContactSettings(friction)),
                  "curve", 0.3, 3.0, 10.0)
         for friction in (1.0, 0.05)
     )  # fmt: skip
     slip = max(grip["wheel_slip_longitudinal_max_mps"], grip["wheel_slip_lateral_max_mps"])
-    assert slip <= 1.5 * 2.14e-3
-    assert grip["odometry_error_final_m"] <= 1.5 * 0.27e-3
+    assert slip <= 1.5 * 0.17e-3
+    assert grip["odometry_error_final_m"] <= 1.5 * 0.072e-3
     assert ice["wheel_slip_longitudinal_max_mps"] > 0.5 * 1.9
-    assert ice["odometry_error_final_m"] > 0.5 * 0.81
+    assert ice["odometry_error_final_m"] > 0.5 * 0.39
     assert ice["max_tracking_error_m"] > 10.0 * grip["max_tracking_error_m"]
 
 

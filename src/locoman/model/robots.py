@@ -34,7 +34,8 @@ class RobotSpec:
 
 _TIAGO = ("wheel_right_joint", "wheel_left_joint")
 _VEGA = ("R_wheel_j2", "L_wheel_j2")
-_ERD, _DEXMATE = "example-robot-data", "dexmate-urdf"
+_STRETCH = ("joint_right_wheel", "joint_left_wheel")
+_ERD, _DEXMATE, _HELLO = "example-robot-data", "dexmate-urdf", "hello-robot-stretch-urdf"
 
 ROBOTS: dict[str, RobotSpec] = {
     spec.name: spec
@@ -62,6 +63,20 @@ ROBOTS: dict[str, RobotSpec] = {
             "Dexmate Vega-1p: as Vega-1, its newer arms (dexmate-urdf vega_1p.urdf)",
             _DEXMATE, "humanoid/vega_1p/vega_1p.urdf", _VEGA, "L_ee",
         ),
+        RobotSpec(
+            "stretch_se3",
+            "Hello Robot Stretch 3: lift, telescoping arm reaching sideways, DexWrist 3, "
+            "gripper locked (hello-robot-stretch-urdf SE3 dw3 sg3)",
+            _HELLO, "SE3/stretch_description_SE3_eoa_wrist_dw3_tool_sg3.urdf", _STRETCH,
+            "link_grasp_center",
+        ),
+        RobotSpec(
+            "stretch_re2",
+            "Hello Robot Stretch 2: lift, telescoping arm reaching sideways, wrist yaw, "
+            "gripper locked (hello-robot-stretch-urdf RE2V0 stretch gripper)",
+            _HELLO, "RE2V0/stretch_description_RE2V0_tool_stretch_gripper.urdf", _STRETCH,
+            "link_grasp_center",
+        ),
     )
 }  # fmt: skip
 
@@ -76,10 +91,14 @@ def robot_description_path(spec: RobotSpec) -> Path:
             import example_robot_data
 
             folder = Path(example_robot_data.getModelPath(spec.path))
-        else:
+        elif spec.package == _DEXMATE:
             import dexmate_urdf
 
             folder = Path(dexmate_urdf.__file__).parent / "robots"
+        else:
+            import stretch_urdf
+
+            folder = Path(stretch_urdf.__file__).parent
     except ImportError:
         loader = "example-robot-data-loaders" if spec.package == _ERD else spec.package
         raise ModelError(

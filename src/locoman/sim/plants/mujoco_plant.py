@@ -39,6 +39,7 @@ from locoman.sim.plants.mujoco_model import (
     build_mujoco_model,
 )
 from locoman.sim.plants.mujoco_motors import GRIP_SLIP, MujocoMotors, wheel_inverse_inertia
+from locoman.sim.plants.mujoco_settle import settle
 from locoman.sim.plants.mujoco_warnings import MujocoWarnings
 from locoman.sim.plants.plant import OperatorAction, PlantState, SensorReading
 
@@ -141,6 +142,8 @@ class MujocoPlant:
         self._wheel_axes = self.model.jnt_axis[self.model.dof_jntid[self.mj.joint_dofs[:2]]]
         self._radius = self.model.geom_size[self.mj.wheel_geoms, 0]
         self._contact_force = np.zeros(6)
+        self._floor = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_GEOM, "floor")
+        self._floor_height = float(self.model.geom_pos[self._floor, 2])
 
     def _scale_platform(self, factor: float) -> None:
         """Scale the base body's mass and (principal) inertia, then MuJoCo's constants that
@@ -201,6 +204,8 @@ class MujocoPlant:
         self._phi = float(phi)
         for addition in self.scene:
             addition.advance(m, d)
+        if not self.mj.held:
+            settle(m, d, self._floor, self._floor_height)
         mujoco.mj_kinematics(m, d)
         d.act[:] = d.site_xpos[self.mj.grip_site]  # the hand holds the point: no force yet
         with self.warnings.collecting():
