@@ -81,7 +81,7 @@ class PostureHold:
 
 
 class FreeModeArm:
-    """Arm torques of the free mode: gravity, and the null-space hold at ``preferred``.
+    """Arm torques of the free mode: gravity, the null-space hold at ``preferred``, the walls.
 
     :param robot: the controller's robot model.
     :param preferred: the preferred arm configuration q_r [rad; m if prismatic].
@@ -105,44 +105,57 @@ class FreeModeArm:
         self.effort = np.where((effort > 0.0) & (effort < 1e300), effort, np.inf)
         lower, upper = robot.arm_limits()
         self.wall_lower, self.wall_upper = lower + hold.wall_band, upper - hold.wall_band
-        self._joint_inertia = np.zeros(robot.n_arm)
+        self.redundant = robot.n_arm > self.rows.stop
+        """Whether the arm has a null space (more joints than the end point coordinates)."""
+        self._at: tuple | None = None
         self._theta = robot.neutral_coordinates()  # the platform level, as the controller has it
         speed = np.array(robot.model.velocityLimit, dtype=float)[robot.arm_v]
         self.monitored_speed = np.where((speed > 0.0) & (speed < 1e300), 0.5 * speed, np.inf)
 
-    def null_space_torques(self, arm_positions: np.ndarray, arm_rates: np.ndarray) -> np.ndarray:
-        """Return N^T tau_0, the hold's (n_arm,) joint torques at the measured joints."""
-        robot, hold = self.robot, self.hold
-        arm = robot.arm_v
+    def _arm_dynamics(self, arm_positions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Return (M^-1, J) of the arm at ``arm_positions``, the platform level; the last
+        joints' values are kept, so the hold and the walls of one step compute them once."""
+        arm_positions = np.asarray(arm_positions, dtype=float)
+        if self._at is not None and np.array_equal(self._at[0], arm_positions):
+            return self._at[1]
+        robot, arm = self.robot, self.robot.arm_v
         self._theta[arm] = arm_positions
         q = robot.coordinates.to_configuration(self._theta)
         mass = pin.crba(robot.model, self.data, q)
         mass = np.triu(mass) + np.triu(mass, 1).T  # crba fills the upper triangle
-        mass = mass[np.ix_(arm, arm)]
         jacobian = pin.computeFrameJacobian(
             robot.model, self.data, q, robot.guided_frame_id, pin.LOCAL_WORLD_ALIGNED
         )[self.rows][:, arm]
+        result = np.linalg.inv(mass[np.ix_(arm, arm)]), jacobian
+        self._at = arm_positions.copy(), result
+        return result
+
+    def null_space_torques(self, arm_positions: np.ndarray, arm_rates: np.ndarray) -> np.ndarray:
+        """Return N^T tau_0, the hold's (n_arm,) joint torques at the measured joints."""
+        hold = self.hold
+        if not self.redundant:
+            return np.zeros(self.robot.n_arm)
+        inverse, jacobian = self._arm_dynamics(arm_positions)
         error = np.asarray(arm_positions, dtype=float) - self.preferred
         w = hold.frequency
-        tau0 = -mass @ (w * w * error + 2.0 * hold.damping_ratio * w * np.asarray(arm_rates))
-        inverse = np.linalg.inv(mass)
-        self._joint_inertia = 1.0 / np.diag(inverse)  # each joint's, the others free
+        accel = w * w * error + 2.0 * hold.damping_ratio * w * np.asarray(arm_rates, float)
+        tau0 = -np.linalg.solve(inverse, accel)  # -M (omega^2 e + 2 zeta omega qdot)
         inverse_jt = inverse @ jacobian.T  # M^-1 J^T
-        task_inertia_inv = jacobian @ inverse_jt  # J M^-1 J^T
-        dyn_inverse = inverse_jt @ np.linalg.pinv(task_inertia_inv)  # J-bar
+        dyn_inverse = inverse_jt @ np.linalg.pinv(jacobian @ inverse_jt)  # J-bar
         return tau0 - jacobian.T @ (dyn_inverse.T @ tau0)
 
     def wall_torques(self, arm_positions: np.ndarray, arm_rates: np.ndarray) -> np.ndarray:
-        """Return the joint-limit walls' and the speed brake's (n_arm,) torques (called after
-        :meth:`null_space_torques` at the same joints, whose joint inertias they use)."""
+        """Return the joint-limit walls' and the speed brake's (n_arm,) torques."""
         q = np.asarray(arm_positions, dtype=float)
-        depth = np.minimum(q - self.wall_lower, 0.0) + np.maximum(q - self.wall_upper, 0.0)
-        w, zeta = self.hold.wall_frequency, self.hold.damping_ratio
-        inside = depth != 0.0
         rates = np.asarray(arm_rates, dtype=float)
-        wall = np.where(inside, -w * w * depth - 2.0 * zeta * w * rates, 0.0)
+        depth = np.minimum(q - self.wall_lower, 0.0) + np.maximum(q - self.wall_upper, 0.0)
         fast = np.sign(rates) * np.maximum(np.abs(rates) - self.monitored_speed, 0.0)
-        return self._joint_inertia * (wall - 2.0 * zeta * w * fast)
+        if not (depth.any() or fast.any()):
+            return np.zeros(self.robot.n_arm)
+        w, zeta = self.hold.wall_frequency, self.hold.damping_ratio
+        wall = np.where(depth != 0.0, -w * w * depth - 2.0 * zeta * w * rates, 0.0)
+        joint_inertia = 1.0 / np.diag(self._arm_dynamics(q)[0])  # each joint's, others free
+        return joint_inertia * (wall - 2.0 * zeta * w * fast)
 
     def torques(self, arm_positions: np.ndarray, arm_rates: np.ndarray) -> np.ndarray:
         """Return the (n_arm,) joint torques [N m]: gravity, the hold and the walls, within
