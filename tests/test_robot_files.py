@@ -66,7 +66,7 @@ REFUSALS = [
     ("example-robot-data", "ur_description/urdf/ur5_robot.urdf", None,
      "has no driving wheels: none of its 6 moving joints", False),
     ("example-robot-data", "panda_description/urdf/panda.urdf", None,
-     "arms or hands on a fixed base", False),
+     "arms or hands, no wheeled base", False),
     ("example-robot-data", "solo_description/robots/solo12.urdf", None,
      "4 of them hanging down: legs", False),
     ("example-robot-data", "go1_description/urdf/go1.urdf", None, "hanging down: legs", False),
@@ -115,7 +115,7 @@ REFUSALS = [
     ("pybullet", "kuka_iiwa/model.urdf", None, "1 chain from the root link", False),
     ("pybullet", "cube.urdf", None, "it has no moving joint (one rigid body)", False),
     ("hello-robot-stretch-urdf", "RE1V0/stretch_description_RE1V0_tool_none.urdf",
-     _STRETCH_WHEELS, "w_max", True),
+     _STRETCH_WHEELS, "cannot move the end effector in every direction", True),
 ]  # fmt: skip
 """Files that are refused, and the words of the reason that blocks them."""
 
