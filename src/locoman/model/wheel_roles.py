@@ -140,36 +140,61 @@ def _limbs(model: pin.Model, data: pin.Data) -> str:
     return f"{chains}: {'arms or hands, no wheeled base' if longest >= 2 else 'single joints'}"
 
 
+def _carries_joints(model: pin.Model, data: pin.Data, jid: int) -> bool:
+    """Return whether joint ``jid`` moves further joints that are not rollers (a leg's hip
+    carries its knee; a wheel carries nothing, or its rollers: joints right on it that
+    turn across its axis and carry nothing)."""
+    axis = _world_axis(model, data, jid)
+    for j in range(jid + 1, model.njoints):
+        if model.joints[j].nv == 0 or jid not in model.supports[j]:
+            continue
+        leaf = not any(j in model.supports[k] for k in range(j + 1, model.njoints))
+        across = abs(_world_axis(model, data, j) @ axis) < VERTICAL
+        roller = model.parents[j] == jid and _rolls(model, data, j) and across and leaf
+        if not roller:
+            return True
+    return False
+
+
 def describe_without_wheels(model: pin.Model, source: str, fixed: Iterable[str] = ()) -> str:
     """Return the one-line reason a description loaded with no wheels named cannot run
     yet: the joints that could be its wheels (to name), or why it has none (``fixed``:
-    the description's fixed joints, whose wheel-named ones are said)."""
+    the description's fixed joints, whose wheel-named ones are said).
+
+    A joint could be a driving wheel when it turns without end about a horizontal axis,
+    carries no further joints (but rollers) and hangs on at most one joint (a steering
+    joint, a suspension) of the platform.
+    """
     data = _neutral(model)
     moving = [j for j in range(2, model.njoints) if model.joints[j].nv > 0]
-    rolling = [j for j in moving if _rolls(model, data, j)]
-    mounted = [model.names[j] for j in rolling if len(_mounts(model, j)) <= MAX_WHEEL_MOUNT]
+    wheels = [j for j in moving if _rolls(model, data, j) and not _carries_joints(model, data, j)]
+    mounted = [model.names[j] for j in wheels if len(_mounts(model, j)) <= MAX_WHEEL_MOUNT]
     if len(mounted) >= 2:
         return (
             f"{source} needs its driving wheels: wheels=(RIGHT, LEFT); its joints that turn "
             f"without end about a horizontal axis are {', '.join(mounted)}"
         )
-    if rolling and not mounted:
-        first = rolling[0]
+    if len(mounted) == 1:
         what = (
-            f"its joints that turn without end about a horizontal axis "
-            f"({', '.join(model.names[j] for j in rolling)}) hang on legs, arms or suspensions "
-            f"('{model.names[first]}' on {len(_mounts(model, first))} joints)"
+            f"only one joint, '{mounted[0]}', turns without end about a horizontal axis on the "
+            "platform; a differential drive has two"
+        )
+    elif wheels:
+        what = (
+            f"its end joints that turn without end about a horizontal axis, "
+            f"{', '.join(model.names[j] for j in wheels)}, hang on legs, arms or suspensions "
+            f"('{model.names[wheels[0]]}' on {len(_mounts(model, wheels[0]))} joints)"
         )
     elif not moving:
         what = "it has no moving joint (one rigid body)"
     else:
         what = (
-            f"none of its {len(moving)} moving joints turns without end about a horizontal "
-            f"axis on the platform (they form {_limbs(model, data)})"
+            f"none of its {len(moving)} moving joints is a wheel on the platform, turning "
+            f"without end about a horizontal axis (they form {_limbs(model, data)})"
         )
-    wheels = [name for name in fixed if "wheel" in name.lower()]
-    if wheels:
-        what += f"; its wheel joints {', '.join(wheels)} are fixed joints"
+    named = [name for name in fixed if "wheel" in name.lower()]
+    if named:
+        what += f"; its wheel joints {', '.join(named)} are fixed joints"
     return (
         f"{source} has no driving wheels: {what}; locoman runs robots with their own "
         "differential-drive base (two wheel joints on one axle), and arms mounted on the "
