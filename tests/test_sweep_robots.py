@@ -52,11 +52,11 @@ def test_every_run_s_robot_is_checked_before_any_work_naming_its_axis_values(tmp
 def test_a_track_axis_reaches_the_robot_and_each_run_has_its_columns(tmp_path):
     path = str(write(tmp_path))
     spec = spec_from_dict(
-        {"base": {**SHORT, "robot": path, "wheels": WHEELS},
-         "grid": {"track": [0.5, 0.6], "lock": [[], ["head_joint"]]}}, "s.toml"
+        {"base": {**SHORT, "robot": path, "wheels": WHEELS, "lock": ["head_joint"]},
+         "grid": {"track": [0.5, 0.6]}}, "s.toml"
     )  # fmt: skip
     runs = expand(spec)
-    assert len(runs) == 4
+    assert len(runs) == 2
     check_runs(runs, spec)
     for r in runs:
         robot, _ = run_robot(r.options)
@@ -65,6 +65,7 @@ def test_a_track_axis_reaches_the_robot_and_each_run_has_its_columns(tmp_path):
     row = run_one(runs[0].run_id, runs[0].options)
     assert row["status"] == STATUS_OK, row["error"]
     assert row["robot"] == path and row["wheels"] == '["wheel_right_joint", "wheel_left_joint"]'
+    assert row["lock"] == '["head_joint"]'
     assert set(ROBOT_KEYS) <= set(schema().names)
 
 

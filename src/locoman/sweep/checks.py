@@ -58,7 +58,9 @@ def check_run(options: dict) -> Parts:
 
 
 def _kind(options: dict) -> tuple:
-    names = ("arm", "ee", "controller", "plant", "operator", "solver", *ROBOT_KEYS)
+    # a robot's wheel radius and track change what a run measures, not what it costs
+    robot = [k for k in ROBOT_KEYS if k not in ("wheel_radius", "track")]
+    names = ("arm", "ee", "controller", "plant", "operator", "solver", *robot)
     return tuple(str(options.get(k)) for k in names)
 
 
