@@ -58,6 +58,8 @@ CHECKS = [
     ("hello-robot-stretch-urdf", _STRETCH, _STRETCH_WHEELS, 0.0508, 0.3153, 8, True),
     ("mani-skill", "fetch/fetch.urdf", ("r_wheel_joint", "l_wheel_joint"),
      0.0603, 0.3748, 8, True),
+    ("mani-skill", "fetch/fetch_torso_up.urdf", ("r_wheel_joint", "l_wheel_joint"),
+     0.0603, 0.3748, 8, True),
 ]  # fmt: skip
 """Files that check, with their wheels, and the numbers their makers publish."""
 
@@ -102,6 +104,10 @@ REFUSALS = [
     ("rtb-data", "qut_frankie_description/robots/frankie_arm.urdf.xacro", None,
      "its base moves on panda_base_joint1, panda_base_joint2, virtual revolute", False),
     ("rtb-data", "qut_frankie_description/robots/frankie_arm.xacro", None, "has no <link>", False),
+    ("mani-skill", "fetch/fetch.urdf", None, "its wheel joints r_wheel_joint, l_wheel_joint are "
+     "fixed joints with an <axis>", False),
+    ("rtb-data", "clearpath_ridgeback_description/urdf/ridgeback.urdf.xacro", None,
+     "its base moves on virtual_joint1, virtual_joint2, virtual_joint3", False),
     ("rtb-data", "clearpath_ridgeback_description/urdf/ridgeback.urdf.xacro",
      ("front_right_wheel", "front_left_wheel"), "it has no moving joint at all", False),
     ("rtb-data", "kuka_description/kuka_kr16/urdf/kr16_2.xacro", None,
@@ -118,6 +124,11 @@ REFUSALS = [
     ("pybullet", "mini_cheetah/mini_cheetah.urdf", None, "knee_fl_j, thigh_fr_to_knee_fr", False),
     ("pybullet", "pendulum5.urdf", None, "joint4, hang on legs, arms or suspensions", False),
     ("pybullet", "r2d2.urdf", None, "are left_back_wheel_joint, left_front_wheel_joint", False),
+    ("pybullet", "quadruped/minitaur_v1.urdf", None, "knee_back_leftL_link, knee_back_leftR_link",
+     False),
+    ("pybullet", "quadruped/minitaur_v1.urdf", ("knee_back_rightL_link", "knee_back_leftL_link"),
+     "hangs on 1 joint (motor_back_rightL_joint): a leg, an arm or a swinging suspension", False),
+    ("pybullet", "cartpole.urdf", None, "only one joint, 'cart_to_pole'", False),
     ("pybullet", "cube.urdf", None, "it has no moving joint (one rigid body)", False),
     ("hello-robot-stretch-urdf", "RE1V0/stretch_description_RE1V0_tool_none.urdf",
      _STRETCH_WHEELS, "cannot move the end effector in every direction", True),

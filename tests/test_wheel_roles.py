@@ -84,8 +84,8 @@ def test_a_wheel_at_the_end_of_a_leg_is_refused_naming_the_leg_joints(tmp_path):
         tmp_path, '<child link="suspension_link"/>', '<child link="knee_link"/>', suspension=True
     )
     path.write_text(path.read_text().replace("</robot>", knee + "</robot>"))
-    with pytest.raises(JointError, match=r"'wheel_right_joint' .* hangs on 2 joints "
-                       r"\(suspension_joint, knee_joint\): a leg or a suspension"):  # fmt: skip
+    words = r"hangs on 2 joints \(suspension_joint, knee_joint\): a leg, an arm or a swinging"
+    with pytest.raises(JointError, match=f"'wheel_right_joint' .* {words} suspension"):
         load_robot_urdf(path, WHEELS)
 
 

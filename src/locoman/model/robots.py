@@ -163,7 +163,16 @@ def _without_wheels(path: str, package_dirs, xacro_args) -> str:
 
     description = read_description(Path(path), package_dirs, xacro_args)
     model = parse_kinematics(description, pin.JointModelPlanar())
+    fixed = [j for j in description.root.iter("joint") if j.get("type") == "fixed"]
+    turnable = [j.get("name", "") for j in fixed
+                if "wheel" in j.get("name", "").lower() and j.find("axis") is not None]  # fmt: skip
     virtual = virtual_base_joints(model)
+    if virtual and len(turnable) >= 2:  # a simulator's kinematic base (ManiSkill's Fetch)
+        return (
+            f"'{path}' needs its driving wheels: wheels=(RIGHT, LEFT); its base moves on "
+            f"virtual joints ({', '.join(virtual)}) and its wheel joints {', '.join(turnable)} "
+            "are fixed joints with an <axis>, which locoman turns about it once they are named"
+        )
     if virtual:
         return (
             f"'{path}' has no driving wheels: its base moves on {', '.join(virtual)}, virtual "
@@ -171,5 +180,5 @@ def _without_wheels(path: str, package_dirs, xacro_args) -> str:
             "Robotics Toolbox does); locoman needs a description whose two driving wheels are "
             "continuous joints"
         )
-    fixed = [j.get("name", "") for j in description.root.iter("joint") if j.get("type") == "fixed"]
+    fixed = [j.get("name", "") for j in fixed]
     return describe_without_wheels(model, f"'{path}'", fixed)

@@ -28,7 +28,8 @@ VERTICAL = np.cos(np.radians(10.0))
 
 MAX_WHEEL_MOUNT = 1
 """Moving joints a driving wheel may hang on between itself and the platform (a
-steering joint, locked straight); more are a leg or a suspension that moves the wheel."""
+steering joint, locked straight, or a suspension's slide); more, or a revolute about a
+horizontal axis, are a leg, an arm or a swinging suspension that moves the wheel."""
 
 LEG_DROP = 0.05
 """[m] A chain of joints whose far end lies this far below the root link at the
@@ -59,6 +60,16 @@ def _neutral(model: pin.Model) -> pin.Data:
     data = model.createData()
     pin.forwardKinematics(model, data, pin.neutral(model))
     return data
+
+
+def _carried(model: pin.Model, data: pin.Data, jid: int) -> bool:
+    """Return whether joint ``jid`` hangs on the platform as a wheel may: directly, or on
+    one steering joint (a revolute about the vertical) or one slide (a suspension)."""
+    mounts = _mounts(model, jid)
+    if len(mounts) > MAX_WHEEL_MOUNT:
+        return False
+    return all(joint_motion(model, a)[0] == "prismatic"
+               or abs(_world_axis(model, data, a)[2]) > VERTICAL for a in mounts)  # fmt: skip
 
 
 def _mounts(model: pin.Model, jid: int) -> list[int]:
@@ -98,12 +109,14 @@ def check_named_wheels(model: pin.Model, wheels: Iterable[str], source: str) -> 
                 "turn on the platform itself",
                 parameter="wheels",
             )
-        if len(mounts) > MAX_WHEEL_MOUNT:
+        if not _carried(model, data, jid):
+            many = "s" if len(mounts) > 1 else ""
             raise JointError(
-                f"wheel joint '{name}' of {source} hangs on {len(mounts)} joints "
-                f"({', '.join(model.names[a] for a in mounts)}): a leg or a suspension that "
-                "moves the wheel, as on a wheel-legged robot; locoman drives differential-drive "
-                "bases, whose two driving wheels turn on one axle fixed to the platform",
+                f"wheel joint '{name}' of {source} hangs on {len(mounts)} joint{many} "
+                f"({', '.join(model.names[a] for a in mounts)}): a leg, an arm or a swinging "
+                "suspension that moves the wheel, as on a wheel-legged robot; locoman drives "
+                "differential-drive bases, whose two driving wheels turn on one axle fixed to "
+                "the platform",
                 parameter="wheels",
             )
 
@@ -168,7 +181,7 @@ def describe_without_wheels(model: pin.Model, source: str, fixed: Iterable[str] 
     data = _neutral(model)
     moving = [j for j in range(2, model.njoints) if model.joints[j].nv > 0]
     wheels = [j for j in moving if _rolls(model, data, j) and not _carries_joints(model, data, j)]
-    mounted = [model.names[j] for j in wheels if len(_mounts(model, j)) <= MAX_WHEEL_MOUNT]
+    mounted = [model.names[j] for j in wheels if _carried(model, data, j)]
     if len(mounted) >= 2:
         return (
             f"{source} needs its driving wheels: wheels=(RIGHT, LEFT); its joints that turn "
