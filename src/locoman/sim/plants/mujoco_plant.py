@@ -39,6 +39,7 @@ from locoman.sim.plants.mujoco_model import (
     build_mujoco_model,
 )
 from locoman.sim.plants.mujoco_motors import GRIP_SLIP, MujocoMotors, wheel_inverse_inertia
+from locoman.sim.plants.mujoco_robot import platform_floor
 from locoman.sim.plants.mujoco_settle import settle
 from locoman.sim.plants.mujoco_warnings import MujocoWarnings
 from locoman.sim.plants.plant import OperatorAction, PlantState, SensorReading
@@ -144,6 +145,9 @@ class MujocoPlant:
         self._contact_force = np.zeros(6)
         self._floor = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_GEOM, "floor")
         self._floor_height = float(self.model.geom_pos[self._floor, 2])
+        # the hand is in the controller's world, whose ground is the platform frame's plane;
+        # MuJoCo's floor is at z = 0, below a platform frame that is not on the ground
+        self._hand_lift = np.array([0.0, 0.0, -platform_floor(robot)])
 
     def _scale_platform(self, factor: float) -> None:
         """Scale the base body's mass and (principal) inertia, then MuJoCo's constants that
@@ -225,7 +229,7 @@ class MujocoPlant:
             return
         hand, velocity = self.spring.hand(action.targets(), self.period)
         lead = self.spring.damping / self.spring.stiffness
-        self.data.act[:] = hand + lead * velocity
+        self.data.act[:] = hand + self._hand_lift + lead * velocity
         self.data.ctrl[self._n :] = velocity
 
     def step(self, torques: np.ndarray, dt: float) -> None:
