@@ -4,10 +4,11 @@
 static obstacle is a geom of the world body; a moving one a body on three slide joints
 whose positions and velocities are set before every physics step (a mocap body has no
 velocity, so contact damping against it would be wrong).  The robot's collision
-primitives (boxes, cylinders, spheres of its Pinocchio collision model) are added to its
-bodies as massless geoms that touch the obstacles and nothing else (the floor keeps its
-wheel and caster contacts); MuJoCo's contacts are counted independently of locoman's
-distances.  A mesh geometry is left out of MuJoCo and named in :attr:`ObstacleScene.left_out`.
+geometry (the boxes, cylinders and spheres of its Pinocchio collision model, and its
+meshes as mesh geoms) is added to its bodies as massless geoms that touch the obstacles
+and nothing else (the floor keeps its wheel and caster contacts); MuJoCo's contacts are
+counted independently of locoman's distances.  A geometry MuJoCo cannot take is left out
+and named in :attr:`ObstacleScene.left_out`.
 """
 
 from __future__ import annotations
@@ -32,14 +33,14 @@ class ObstacleScene:
     """The obstacles in the MuJoCo world, and the count of robot-obstacle contacts.
 
     :param obstacles: the world's obstacles.
-    :param robot: the robot whose collision primitives go onto its MuJoCo bodies.
+    :param robot: the robot whose collision geometry goes onto its MuJoCo bodies.
     """
 
     def __init__(self, obstacles: Sequence[Obstacle], robot) -> None:
         self.obstacles = tuple(obstacles)
         self.robot = robot
         self.left_out: list[str] = []
-        """Robot geometries MuJoCo does not get (meshes)."""
+        """Robot geometries MuJoCo does not get (neither a primitive nor a mesh)."""
         self.mass = 0.0
         self.contact_steps = 0
         """Physics steps with at least one robot-obstacle contact."""
@@ -48,7 +49,7 @@ class ObstacleScene:
         self._moving: list[tuple[Obstacle, np.ndarray, np.ndarray]] = []
 
     def add_to(self, spec: mujoco.MjSpec) -> None:
-        """Add the robot's collision primitives and one geom per obstacle."""
+        """Add the robot's collision geometry and one geom per obstacle."""
         self.left_out = add_robot_geometry(spec, self.robot, OBSTACLE_BIT, 0)
         self.add_obstacles(spec)
 
@@ -113,13 +114,18 @@ class ObstacleScene:
 def add_robot_geometry(
     spec: mujoco.MjSpec, robot, contype: int, conaffinity: int, name: str = "robot_collision"
 ) -> list[str]:
-    """Add ``robot``'s collision primitives to its bodies in ``spec`` as massless geoms of
-    these contact bits (group 3, hidden by default); return the geometries left out."""
+    """Add ``robot``'s collision geometry to its bodies in ``spec`` as massless geoms of these
+    contact bits (group 3, hidden by default); return the geometries left out.
+
+    Primitives become MuJoCo's primitives; a mesh (STL, Collada: the vertices and triangles
+    Coal loaded, already scaled) becomes a mesh geom, which MuJoCo collides as its convex
+    hull; a shape of neither kind (an octree, a height field) is left out.
+    """
     model = robot.model
     floor, _ = platform_supports(robot)
     left_out = []
     for k, obj in enumerate(robot.collision_model.geometryObjects):
-        shape = _robot_shape(obj.geometry)
+        shape = _robot_shape(obj.geometry) or _mesh(spec, obj.geometry, f"{name}_{k}_mesh")
         if shape is None:
             left_out.append(obj.name)
             continue
@@ -136,8 +142,23 @@ def add_robot_geometry(
     return left_out
 
 
+def _mesh(spec: mujoco.MjSpec, shape, name: str) -> dict | None:
+    """Add the mesh of a Coal BVH model to ``spec``; return the geom's type and mesh name
+    (None for another shape or a mesh of fewer than four vertices)."""
+    if not isinstance(shape, coal.BVHModelBase) or shape.num_vertices < 4:
+        return None
+    vertices = np.asarray(shape.vertices(), dtype=float)
+    faces = [shape.tri_indices(i) for i in range(shape.num_tris)]
+    mesh = spec.add_mesh(name=name)
+    mesh.uservert = vertices.ravel().tolist()
+    mesh.userface = [int(t[i]) for t in faces for i in range(3)]
+    # the geom is massless: its inertia must not depend on the mesh being closed
+    mesh.inertia = mujoco.mjtMeshInertia.mjMESH_INERTIA_SHELL
+    return {"type": mujoco.mjtGeom.mjGEOM_MESH, "meshname": name}
+
+
 def _robot_shape(shape) -> dict | None:
-    """Return MuJoCo's type and size of a Coal primitive, None for a mesh."""
+    """Return MuJoCo's type and size of a Coal primitive, None for another shape."""
     if isinstance(shape, coal.Box):
         return {"type": mujoco.mjtGeom.mjGEOM_BOX, "size": list(shape.halfSide)}
     if isinstance(shape, coal.Cylinder):
