@@ -53,6 +53,17 @@ class PairClearance:
                 best[pair.kind] = min(best[pair.kind], results[pair.index].min_distance)
         return best[PARTNER], best[OBSTACLE]
 
+    def closest_points(self, thetas: Sequence[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
+        """Return the witness points [m] (on the master, on the slave) of the two robots'
+        closest pair at ``thetas`` (after the distances there)."""
+        self.distances(thetas)
+        model = self.models[0]
+        results = model.data.distanceResults
+        pair = min((p for p in model.pairs if p.kind == PARTNER),
+                   key=lambda p: results[p.index].min_distance)  # fmt: skip
+        result = results[pair.index]
+        return np.array(result.getNearestPoint1()), np.array(result.getNearestPoint2())
+
 
 def recorded_coordinates(robot, record, k: int) -> np.ndarray:
     """Return the robot's coordinates theta (x, y, phi, wheels, arm) at sample ``k`` of its
@@ -73,6 +84,15 @@ def clearance_series(robots, result, obstacles: Sequence[Obstacle] = ()) -> np.n
         thetas = [recorded_coordinates(r, rec, k) for r, rec in zip(robots, records, strict=True)]
         out[k] = clearance.distances(thetas, float(t))
     return out
+
+
+def closest_approach(robots, result, distances: np.ndarray) -> tuple[int, float, np.ndarray]:
+    """Return the sample where the robots came closest, that distance [m] and the (2, 3)
+    witness points (master's, slave's) there."""
+    k = int(np.argmin(distances[:, 0]))
+    records = (result.robots["master"], result.robots["slave"])
+    thetas = [recorded_coordinates(r, rec, k) for r, rec in zip(robots, records, strict=True)]
+    return k, float(distances[k, 0]), np.array(PairClearance(robots).closest_points(thetas))
 
 
 def clearance_metrics(distances: np.ndarray, margin: float, period: float) -> dict:

@@ -6,6 +6,8 @@ Built as bare :class:`matplotlib.figure.Figure` objects in the style of
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -13,8 +15,10 @@ from matplotlib.figure import Figure
 from matplotlib.patches import Polygon
 
 from locoman.applications.carry.metrics import BOUND_FRACTION
+from locoman.model.obstacles import Obstacle
 from locoman.outputs.axis_clip import clip_y
 from locoman.outputs.figures import _METADATA, _style, check_figure_settings, platform_outline
+from locoman.outputs.obstacle_drawing import draw_footprints
 from locoman.sim.world_result import WorldResult
 
 CARRY_FIGURES = ("carry_paths", "carry_internal_force", "carry_manipulability")
@@ -23,9 +27,10 @@ CARRY_FIGURES = ("carry_paths", "carry_internal_force", "carry_manipulability")
 _ROLE_COLOURS = (("master", "C0"), ("slave", "C3"))
 
 
-def _paths(ax, result: WorldResult, outlines: int = 6) -> None:
+def _paths(ax, result: WorldResult, scene: PathScene, outlines: int = 6) -> None:
     hand = result.robots["master"].hand
     ax.plot(hand[:, 0], hand[:, 1], "k--", lw=1.0, label="operator's path")
+    draw_footprints(ax, scene.obstacles, float(result.time[-1]))
     instants = np.linspace(0, len(result.time) - 1, outlines).astype(int)
     for role, colour in _ROLE_COLOURS:
         platform = result.robots[role].platform
@@ -33,6 +38,16 @@ def _paths(ax, result: WorldResult, outlines: int = 6) -> None:
         for k in instants:
             corners = platform_outline(*platform[k, :3])
             ax.add_patch(Polygon(corners, closed=True, fill=False, color=colour, alpha=0.5))
+        if scene.closest is not None:  # where the two robots came closest: both, drawn bold
+            k, distance, _ = scene.closest
+            label = f"closest approach, {distance * 1e3:.1f} mm at {result.time[k]:.1f} s"
+            ax.add_patch(Polygon(platform_outline(*platform[k, :3]), closed=True, fill=False,
+                                 color=colour, lw=2.5,
+                                 label=label if role == "master" else None))  # fmt: skip
+    if scene.closest is not None:
+        points = scene.closest[2]
+        ax.plot(points[:, 0], points[:, 1], "k.-", ms=8, lw=1.5,
+                label="the closest points then")  # fmt: skip
     grasps = [result.robots[role].grasp_point for role, _ in _ROLE_COLOURS]
     for k in instants:
         ends = np.array([grasps[0][k], grasps[1][k]])
@@ -72,14 +87,27 @@ def _manipulability(ax, result: WorldResult) -> None:
     ax.legend(loc="best")
 
 
-def carry_figures(result: WorldResult, weight: float, title: str) -> dict[str, Figure]:
+@dataclass(frozen=True)
+class PathScene:
+    """What the paths figure draws beside the record: the obstacles, and the sample where
+    the two robots came closest with that distance [m] and the (2, 3) witness points there
+    (None: not marked)."""
+
+    obstacles: Sequence[Obstacle] = ()
+    closest: tuple[int, float, np.ndarray] | None = None
+
+
+def carry_figures(
+    result: WorldResult, weight: float, title: str, scene: PathScene = PathScene()
+) -> dict[str, Figure]:
     """Return the three figures of the carrying run ``result``, keyed by file stem.
 
     :param weight: the object's weight [N] (the internal force's bound is a share of it).
     :param title: what the titles name the run by (e.g. ``"line, puma + puma, 10 kg bar"``).
+    :param scene: the obstacles and the closest approach the paths figure draws.
     """
     draws = {
-        "carry_paths": (_paths, "Both platforms and the object"),
+        "carry_paths": (lambda ax, r: _paths(ax, r, scene), "Both robots and the object"),
         "carry_internal_force": (
             lambda ax, r: _internal_force(ax, r, weight),
             "Internal force along the object",
@@ -99,12 +127,13 @@ def carry_figures(result: WorldResult, weight: float, title: str) -> dict[str, F
 
 
 def write_carry_figures(
-    result: WorldResult, weight: float, title: str, out_dir: Path, fmt: str = "png", dpi: int = 150
-) -> list[Path]:
+    result: WorldResult, weight: float, title: str, out_dir: Path, fmt: str = "png",
+    dpi: int = 150, scene: PathScene = PathScene(),
+) -> list[Path]:  # fmt: skip
     """Return the paths of the carrying run's figures written into ``out_dir``."""
     check_figure_settings(fmt, dpi)
     paths = []
-    for stem, fig in carry_figures(result, weight, title).items():
+    for stem, fig in carry_figures(result, weight, title, scene).items():
         path = Path(out_dir) / f"{stem}.{fmt}"
         fig.savefig(path, dpi=dpi, metadata=_METADATA[fmt])
         paths.append(path)

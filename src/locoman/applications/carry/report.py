@@ -13,21 +13,27 @@ from pathlib import Path
 import numpy as np
 
 from locoman.applications.carry.animation import carry_html
-from locoman.applications.carry.clearance import clearance_metrics, clearance_series
-from locoman.applications.carry.figures import write_carry_figures
+from locoman.applications.carry.clearance import (
+    clearance_metrics,
+    clearance_series,
+    closest_approach,
+)
+from locoman.applications.carry.figures import PathScene, write_carry_figures
 from locoman.applications.carry.metrics import carry_flags, carry_metrics, joint_limit_violation
 from locoman.applications.carry.scenario import CarryParts
 from locoman.outputs.run_dir import write_directory
 from locoman.sim.world_result import WorldResult
 
 
-def carry_summary(parts: CarryParts, result: WorldResult) -> dict:
-    """Return the run's metrics and flags with the scenario that produced them."""
+def carry_summary(parts: CarryParts, result: WorldResult, distances=None) -> dict:
+    """Return the run's metrics and flags with the scenario that produced them
+    (``distances``: the run's :func:`clearance_series`, computed here if not given)."""
     s = parts.scenario
     values = carry_metrics(result, s.obj.weight, s.grip.limit)
     values["max_joint_limit_violation_rad"] = joint_limit_violation(result, parts.robots)
     base = s.scenario
-    distances = clearance_series(parts.robots, result, base.obstacles)
+    if distances is None:
+        distances = clearance_series(parts.robots, result, base.obstacles)
     values.update(clearance_metrics(distances, base.controller.qp.collision.margin,
                                     base.loop.period))  # fmt: skip
     values.update(parts.world.contacts.metrics())
@@ -53,8 +59,10 @@ def write_carry_outputs(
     :raises OutputError: the directory cannot be written (see
         :func:`~locoman.outputs.output_checks.check_output_dir`).
     """
-    values = carry_summary(parts, result)
     s = parts.scenario
+    distances = clearance_series(parts.robots, result, s.scenario.obstacles)
+    values = carry_summary(parts, result, distances)
+    scene = PathScene(s.scenario.obstacles, closest_approach(parts.robots, result, distances))
     title = (
         f"{s.scenario.trajectory}, {' + '.join(s.arms)}, {s.obj.mass:g} kg {s.obj.shape}, "
         f"slave {s.slave}"
@@ -66,7 +74,7 @@ def write_carry_outputs(
             folder / "timeseries.csv", result.table(), delimiter=",", fmt="%.10g",
             header=",".join(result.header()), comments="",
         )  # fmt: skip
-        write_carry_figures(result, s.obj.weight, title, folder)
+        write_carry_figures(result, s.obj.weight, title, folder, scene=scene)
         if html:
             page = carry_html(result, parts.robots, 2.0 * s.obj.half_sizes())
             (folder / "carry.html").write_text(page, encoding="utf-8")
