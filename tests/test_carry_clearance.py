@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import math
+from dataclasses import replace
 
 import numpy as np
 import pinocchio as pin
@@ -12,8 +13,12 @@ import pytest
 from conftest import assert_close
 from test_cli import assert_one_line_error, run
 
+from locoman.applications.carry.avoiding import closest_feasible
 from locoman.applications.carry.clearance import PairClearance
 from locoman.applications.carry.metrics import collision_flags
+from locoman.applications.carry.report import carry_summary
+from locoman.applications.carry.run import run_carry
+from locoman.applications.carry.scenario import CarryScenario, build_carry
 from locoman.applications.carry.world import CarriedObject, CarryWorld, Grip
 from locoman.control.qp.limits.collision_limit import CollisionLimit
 from locoman.control.qp.settings import CollisionSettings
@@ -162,7 +167,7 @@ def test_collision_flags_name_both_witnesses():
     values = {
         "collision_count": 4, "min_robot_distance_m": -0.01, "min_obstacle_distance_m": None,
         "mujoco_robot_contact_steps": 12, "mujoco_robot_max_penetration_m": 0.004,
-        "mujoco_obstacle_contact_steps": 0, "qp_failures": 0,
+        "mujoco_obstacle_contact_steps": 0,
     }  # fmt: skip
     flags = collision_flags(values)
     assert len(flags) == 2
@@ -191,3 +196,61 @@ def test_qp_refuses_an_obstacle_inside_its_margin_at_the_start(capsys, tmp_path)
                        "sphere:0.43,0,0.2,0.02", "--out", str(out))  # fmt: skip
     assert_one_line_error(code, err, "inside the QP margin")
     assert not out.exists()
+
+
+PASSING = {
+    "touching": (1.25, {"trajectory": "curve", "speed": 0.3, "duration": 14.0}),
+    "bases": (1.0, {"trajectory": "curve", "speed": 0.2, "duration": 20.0}),
+}
+"""On the curve the bar turns by about 90 deg and the slave swings behind the master.
+touching: with a 1.25 m bar at 0.3 m/s the slave's wrist runs onto the master's platform,
+beside its axle (across its heading); bases: with a 1.0 m bar at 0.2 m/s the two platforms
+pass each other a few centimetres apart."""
+
+
+def _passing(name: str, controller: str) -> dict:
+    length, changes = PASSING[name]
+    scenario = CarryScenario(obj=CarriedObject(length=length)).varied(**changes)
+    scenario = scenario.varied(controller=replace(scenario.scenario.controller, kind=controller))
+    parts = build_carry(scenario)
+    return carry_summary(parts, run_carry(parts))
+
+
+@pytest.mark.slow
+def test_the_paper_law_lets_the_robots_touch():
+    """Both witnesses see it, and the run is flagged."""
+    values = _passing("touching", "paper")
+    assert values["collision_count"] > 0 and values["min_robot_distance_m"] <= 0.0, values
+    assert values["mujoco_robot_contact_steps"] > 0
+    assert any("touched each other" in flag for flag in values["flags"])
+
+
+@pytest.mark.slow
+def test_the_collision_limit_keeps_passing_bases_its_margin_apart():
+    """The paper's law brings the bases inside the margin; through the collision limit they
+    stay at least the margin apart, less 1 mm (torques held over a period), no contact,
+    no flag."""
+    paper, limited = _passing("bases", "paper"), _passing("bases", "qp")
+    margin = limited["obstacle_margin_m"]
+    assert paper["min_robot_distance_m"] < margin and paper["time_within_margin_s"] > 0.5, paper
+    assert limited["min_robot_distance_m"] >= margin - 1e-3, limited
+    assert limited["mujoco_robot_contact_steps"] == 0 and limited["collision_count"] == 0
+    assert limited["collision_limit_steps"] > 0 and limited["flags"] == [], limited
+
+
+def test_closest_feasible_is_the_qp_solution(rng):
+    """The enumerated 2-variable QP against qpsolvers' DAQP on random well-scaled problems
+    (feasible by construction), and None where two rows contradict each other."""
+    from qpsolvers import solve_qp
+
+    for _ in range(50):
+        half = rng.normal(size=(2, 2))
+        mass = half @ half.T + 0.5 * np.eye(2)
+        nominal = rng.normal(size=2)
+        matrix = rng.normal(size=(4, 2))
+        lower = matrix @ rng.normal(size=2) - rng.uniform(0.0, 0.5, size=4)
+        ours = closest_feasible(mass, nominal, matrix, lower)
+        theirs = solve_qp(mass, -mass @ nominal, -matrix, -lower, solver="daqp")
+        assert_close(ours, theirs, 1e-7, "x")
+    rows = np.array([[1.0, -1.0], [-1.0, 1.0]])
+    assert closest_feasible(np.eye(2), np.zeros(2), rows, np.array([1.0, 1.0])) is None

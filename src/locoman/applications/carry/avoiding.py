@@ -1,21 +1,31 @@
-"""A carrying robot's platform driven by the whole-body QP, which keeps it clear of its partner.
+r"""A carrying robot's platform that keeps clear of its partner: the paper's law through a QP.
 
 The paper's law (:class:`~locoman.control.paper_controller.PaperController`) knows nothing
 of the other robot: two carrying platforms may drive into each other.
-:class:`AvoidingPlatform` gives the same robot the QP instead
-(:class:`~locoman.control.qp_controller.QpController`): the same estimator and outer loop
-give the ``platform`` task its target, and the ``collision`` limit watches the partner
-robot's collision geometry (platform and arm, :class:`~locoman.model.partner_geometry.
-PartnerGeometry`) at the partner's current pose and joints, a moving obstacle, beside the
-world's obstacles.
+:class:`AvoidingPlatform` keeps the law and passes its wheel torques through a small QP
+with the whole-body QP's ``collision`` limit
+(:class:`~locoman.control.qp.limits.collision_limit.CollisionLimit`): the geometry the
+wheels carry (:func:`platform_geometry`) is kept clear of the partner robot's whole
+collision geometry (platform and arm, :class:`~locoman.model.partner_geometry.
+PartnerGeometry`, at the partner's current pose and joints: a moving obstacle) and of the
+world's obstacles.  Where no row binds the torques are the law's own, so a run differs
+from the paper's law only where the limit acts:
+
+.. math:: \min_{\dot\nu_w} \tfrac12 (\dot\nu_w - \dot\nu_w^{law})^T M_{ww}
+    (\dot\nu_w - \dot\nu_w^{law}) \quad\text{s.t. the limit's rows},
+    \qquad \tau_w = M_{ww}\dot\nu_w + h_w,
+
+with :math:`M_{ww}, h_w` the wheels' block of the reduced dynamics with the arm held (as the
+law models it) and :math:`\dot\nu_w^{law}` what the law's torques give there.
 
 The arm stays what it is in the carrying application, compliant: its torques are the
-load-sharing compensation, not the QP's.  So the QP holds the arm in its own model
-(``hold_arm``: the arm's accelerations are zero there, the rows act through the wheels
-only) and the robot's own links are not watched (a self pair's distance does not change
-with the wheels, so its row could only make the QP infeasible).  With the arm held and the
-end-effector task off, the QP with its platform task solves the paper law's problem on the
-platform and locked-arm model, plus the limits.
+load-sharing compensation.  The rows act through the wheels only; the robot's own links
+are not watched (a self pair's distance does not change with the wheels), nor are its
+arm's links against the partner (the object moves them, not the wheels): the arms are
+kept apart by nobody, each platform is kept clear of the other robot.  A row no wheel
+acceleration within the motors' reach satisfies is left out; at a step whose rows contradict
+each other (two pairs asking for opposite turns) the law's torques are kept and the step is
+counted (``relaxed``); the run's verdict is the scorers' (distances and contacts).
 """
 
 from __future__ import annotations
@@ -24,28 +34,47 @@ from collections.abc import Sequence
 from dataclasses import replace
 
 import numpy as np
+import pinocchio as pin
 
 from locoman.control.command import Command
 from locoman.control.paper_controller import PaperController
-from locoman.control.qp_controller import QpController
+from locoman.control.qp.builder import collision_model
+from locoman.control.qp.limits.collision_limit import CollisionLimit
+from locoman.control.qp.settings import QpSettings
+from locoman.control.qp.state import WholeBodyState
 from locoman.control.settings import ControllerSettings, EstimatorSettings
 from locoman.model.obstacles import Obstacle
 from locoman.model.partner_geometry import PartnerGeometry
+from locoman.sim.plants.motors import motor_ratings
 
 
-def avoiding_settings(settings: ControllerSettings) -> ControllerSettings:
-    """Return ``settings`` with the QP holding the arm in its model and no self pairs."""
-    qp = settings.qp
-    collision = replace(qp.collision, self_collision=False)
-    return replace(settings, qp=replace(qp, hold_arm=True, collision=collision))
+def platform_geometry(robot):
+    """Return ``robot`` with only the collision geometry its wheels carry: the platform's
+    body, wheels and casters and what is fixed on them (an arm's base).
+
+    A carrying arm is compliant and its hand goes where the object takes it: the QP's rows
+    could not move its links away from anything, and a row that asks for it only makes the
+    QP infeasible.  Its links stay obstacles for the partner's QP.
+    """
+    arm = {robot.model.getJointId(name) for name in robot.arm_joints}
+    geometry = pin.GeometryModel()
+    for obj in robot.collision_model.geometryObjects:
+        if obj.parentJoint not in arm:
+            geometry.addGeometryObject(obj)
+    return replace(robot, collision_model=geometry)
+
+
+def _without_self_pairs(qp: QpSettings) -> QpSettings:
+    """Return the QP settings ``qp`` watching no pair of the robot's own links."""
+    return replace(qp, collision=replace(qp.collision, self_collision=False))
 
 
 class AvoidingPlatform:
-    """The QP drives the wheels, kept clear of the partner robot; the arm is compliant.
+    """The paper's law on the wheels, through a QP that keeps them clear of the partner.
 
     :param robot: this robot (the controller's model).
     :param reference: its P_r and preferred configuration.
-    :param settings: its controller settings (gains, the QP's settings and margins).
+    :param settings: its controller settings (gains, the QP's collision margins).
     :param estimator: delay, smoothing and odometry.
     :param period: the control period [s].
     :param link_faults: faults of the measurement link.
@@ -69,29 +98,97 @@ class AvoidingPlatform:
         partner_state,
         obstacles: Sequence[Obstacle] = (),
     ) -> None:
-        self.qp = QpController(
-            robot, reference, avoiding_settings(settings), estimator, period, link_faults,
-            obstacles=obstacles, told_target=False, partners=(partner,),
-        )  # fmt: skip
-        self.free_arm = free_arm
+        self.law = PaperController(robot, reference, settings, estimator, period, link_faults,
+                                   free_arm=free_arm)  # fmt: skip
+        watched = platform_geometry(robot)
+        qp = _without_self_pairs(settings.qp)
+        self.state = WholeBodyState(watched, reference.position_platform)
+        collisions = collision_model(watched, reference, qp, obstacles, (partner,))
+        self.limit = CollisionLimit(self.state, collisions, qp.collision)
+        self.robot = robot
+        stall = motor_ratings(robot).stall_torque[:2]
+        self._reach = float(stall.min() / self.state.reduced_mass[[0, 1], [0, 1]].max())
+        """The largest wheel acceleration [rad/s^2] the motors give at rest: stall torque
+        over the wheel's inertia in the reduced dynamics (the arm at neutral)."""
         self.partner, self.partner_state = partner, partner_state
+        self._theta = np.zeros(robot.model.nv)
+        self.filtered = 0
+        """Control steps at which the limit changed the law's wheel torques."""
+        self.relaxed = 0
+        """Control steps whose rows contradicted each other (the law's torques were kept)."""
 
     def reset(self, pose: np.ndarray, reading=None) -> None:
         """Start the odometry at ``pose`` (x_c, y_c, phi) [m, rad]."""
-        self.qp.reset(pose, reading)
+        self.law.reset(pose, reading)
 
     def step(self, t: float, reading, operator) -> Command:
-        """Return the QP's wheel torques and the compliant arm's torques at ``t`` [s]."""
-        state = self.partner_state()
-        self.partner.update_coordinates(state.theta, state.velocity)
-        command = self.qp.step(t, reading, operator)
+        """Return the law's torques at ``t`` [s], the wheels' moved as little as the collision
+        limit needs (in the metric of the wheels' inertia)."""
+        other = self.partner_state()
+        self.partner.update_coordinates(other.theta, other.velocity)
+        command = self.law.step(t, reading, operator)
+        diagnostics = dict(command.diagnostics)
         torques = command.torques.copy()
-        torques[2:] = self.free_arm.torques(reading.arm_positions, reading.arm_rates)
-        return Command(torques, command.diagnostics)
+        state = self.state
+        theta, robot = self._theta, self.robot
+        theta[:3] = diagnostics["pose_estimate"]
+        theta[robot.constraints.wheel_v] = reading.wheel_angles
+        theta[robot.arm_v] = reading.arm_positions
+        nu = np.concatenate([reading.wheel_rates, reading.arm_rates])
+        state.update(robot.coordinates.to_configuration(theta), state.S @ nu)
+        self.limit.time = t
+        bounds = self.limit.compute_bounds(state)
+        mass, bias = state.reduced_mass[:2, :2], state.reduced_bias[:2]
+        nominal = np.linalg.solve(mass, torques[:2] - bias)  # the arm held, as the law models it
+        matrix, lower = bounds.matrix[:, :2], bounds.lower
+        with np.errstate(divide="ignore", invalid="ignore"):
+            needed = (lower - matrix @ nominal) / np.linalg.norm(matrix, axis=1)
+        # a row no wheel acceleration within the motors' reach can satisfy (a pair the
+        # platform's motion barely changes: the partner's wrist beside the axle, a normal
+        # across the heading) is beyond this robot: left to the scorers, never infeasible
+        rows = np.isfinite(lower) & (needed <= self._reach)
+        matrix, lower = matrix[rows], lower[rows]
+        if np.all(matrix @ nominal >= lower):
+            return Command(torques, diagnostics)
+        wheels = closest_feasible(mass, nominal, matrix, lower)
+        if wheels is None:  # rows that contradict each other: none is favoured
+            self.relaxed += 1
+            return Command(torques, diagnostics)
+        self.filtered += 1
+        torques[:2] = mass @ wheels + bias
+        return Command(torques, diagnostics)
 
     def fault_counts(self) -> dict[str, int]:
         """Return the measurement link's counts."""
-        return self.qp.fault_counts()
+        return self.law.fault_counts()
+
+
+def closest_feasible(
+    mass: np.ndarray, nominal: np.ndarray, matrix: np.ndarray, lower: np.ndarray
+) -> np.ndarray | None:
+    r"""Return the x of two entries that minimizes :math:`(x - x_0)^T M (x - x_0)` subject to
+    ``matrix`` x >= ``lower``, None if no x satisfies the rows.
+
+    Exact by enumeration: a strictly convex QP in two variables has its optimum at the
+    unconstrained point, on one row (the M-projection onto it) or at the corner of two rows;
+    the feasible candidate of least cost is it.  (A general solver found none where this
+    finds the answer: near-parallel rows of very different scales.)
+    """
+    inverse = np.linalg.inv(mass)
+    candidates = [nominal]
+    for a, b in zip(matrix, lower, strict=True):
+        along = inverse @ a
+        candidates.append(nominal + along * (b - a @ nominal) / (a @ along))
+    for i in range(len(lower)):
+        for j in range(i + 1, len(lower)):
+            pair = matrix[[i, j]]
+            if abs(np.linalg.det(pair)) > 1e-12 * np.abs(pair).max() ** 2:
+                candidates.append(np.linalg.solve(pair, lower[[i, j]]))
+    scale = 1e-9 * (1.0 + np.abs(lower))
+    feasible = [x for x in candidates if np.all(matrix @ x >= lower - scale)]
+    if not feasible:
+        return None
+    return min(feasible, key=lambda x: (x - nominal) @ mass @ (x - nominal))
 
 
 def platform_controller(

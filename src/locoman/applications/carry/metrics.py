@@ -116,7 +116,7 @@ def carry_flags(values: dict) -> list[str]:
 
 def collision_flags(values: dict) -> list[str]:
     """Return the flags of a carrying run's collisions: locoman's distances, MuJoCo's
-    contacts, the QP's failures."""
+    contacts."""
     flags = []
     if values.get("collision_count", 0) > 0:
         words = [f"robot-robot {values['min_robot_distance_m']:.3g} m"]
@@ -135,6 +135,4 @@ def collision_flags(values: dict) -> list[str]:
                 f"MuJoCo found the robots in contact with {whom} in {steps} physics step(s) "
                 f"(up to {deepest:.3g} m deep)"
             )
-    if values.get("qp_failures", 0) > 0:
-        flags.append(f"the QP found no solution at {values['qp_failures']} control step(s)")
     return flags

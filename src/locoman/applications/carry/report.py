@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from locoman.applications.carry.animation import carry_html
+from locoman.applications.carry.avoiding import AvoidingPlatform
 from locoman.applications.carry.clearance import (
     clearance_metrics,
     clearance_series,
@@ -37,7 +38,9 @@ def carry_summary(parts: CarryParts, result: WorldResult, distances=None) -> dic
     values.update(clearance_metrics(distances, base.controller.qp.collision.margin,
                                     base.loop.period))  # fmt: skip
     values.update(parts.world.contacts.metrics())
-    values["qp_failures"] = int(sum(np.sum(r.qp_failed > 0.5) for r in result.robots.values()))
+    filters = [c for c in parts.controllers if isinstance(c, AvoidingPlatform)]
+    values["collision_limit_steps"] = sum(c.filtered for c in filters)
+    values["collision_limit_relaxed_steps"] = sum(c.relaxed for c in filters)
     values["flags"] = carry_flags(values)
     values.update(
         path=s.scenario.trajectory, arms=list(s.arms), slave_platform=s.slave,

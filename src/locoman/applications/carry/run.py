@@ -44,7 +44,7 @@ def run_carry(parts: CarryParts) -> WorldResult:
         robots[role] = SimulationResult(
             time=time, series=recorder.series(n), reference=ref, w_max=ref.manipulability,
             info={"arm": robot.arm_name}, prismatic=prismatic_joints(robot),
-            channels=SCHEMA + ROBOT_CHANNELS,
+            channels=SCHEMA + ROBOT_CHANNELS, obstacles=parts.scenario.scenario.obstacles,
         )  # fmt: skip
     series = world_recorder.series(n)
     series["internal_force"] = internal_force(series["grasp_force"], series["object_axis"])

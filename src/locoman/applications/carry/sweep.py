@@ -38,13 +38,14 @@ OPTIONS: tuple[Option, ...] = (
 METRICS = (
     "internal_force_max_n", "internal_force_rms_n", "object_pose_error_max_m",
     "slave_min_manipulability_ratio", "master_min_manipulability_ratio",
-    "slave_max_tracking_error_m", "grasp_force_max_n", "dropped",
+    "slave_max_tracking_error_m", "grasp_force_max_n", "dropped", "min_robot_distance_m",
+    "collision_count", "mujoco_robot_contact_steps",
 )  # fmt: skip
 
 
 def scenario_from_options(options: dict[str, Any]):
     """Return the :class:`~.scenario.CarryScenario` of a carrying run's ``options``."""
-    from locoman.applications.carry.scenario import CarryScenario
+    from locoman.applications.carry.scenario import CarryScenario, with_carry_barrier
     from locoman.applications.carry.world import CarriedObject
     from locoman.sim import scenario_options
 
@@ -57,7 +58,7 @@ def scenario_from_options(options: dict[str, Any]):
         "obstacles": tuple(options.get("obstacles", ())),
     }  # fmt: skip
     return CarryScenario(
-        scenario=scenario_options.scenario_from_options(values),
+        scenario=with_carry_barrier(scenario_options.scenario_from_options(values)),
         slave_arm=options["slave_arm"], slave_ee=options.get("ee"), slave=options["slave"],
         obj=CarriedObject(shape=options["object"], mass=options["mass"],
                           length=options["length"]),
@@ -66,13 +67,20 @@ def scenario_from_options(options: dict[str, Any]):
 
 def run_carry_options(options: dict[str, Any]) -> dict[str, Any]:
     """Return the metrics of the carrying run ``options`` describe (``dropped`` as 0/1)."""
+    from locoman.applications.carry.clearance import clearance_metrics, clearance_series
     from locoman.applications.carry.metrics import carry_metrics
     from locoman.applications.carry.run import run_carry
     from locoman.applications.carry.scenario import build_carry
 
     scenario = scenario_from_options(options)
-    values = carry_metrics(run_carry(build_carry(scenario)), scenario.obj.weight,
-                           scenario.grip.limit)  # fmt: skip
+    parts = build_carry(scenario)
+    result = run_carry(parts)
+    values = carry_metrics(result, scenario.obj.weight, scenario.grip.limit)
+    base = scenario.scenario
+    distances = clearance_series(parts.robots, result, base.obstacles)
+    values.update(clearance_metrics(distances, base.controller.qp.collision.margin,
+                                    base.loop.period))  # fmt: skip
+    values.update(parts.world.contacts.metrics())
     values["dropped"] = float(values["dropped"])
     return values
 

@@ -19,8 +19,9 @@ from :math:`p_1` to :math:`p_2`, the point Jacobians :math:`J_i` and their drift
 
 one row :math:`n^T(J_2 - J_1)S\,\dot\nu \ge -2a\dot d - a^2(d - m) - n^T(\dot J_2 v -
 \dot J_1 v)` per pair (:math:`J_2 = 0` and :math:`\dot p_2` the obstacle's constant
-velocity for an obstacle).  The approximation leaves out the turning of the normal,
-a term that is zero at rest and, for convex shapes that translate, adds to
+velocity for an obstacle, the velocity of the body point for another robot).  The
+approximation leaves out the turning of the normal, a term that is zero at rest and, for
+convex shapes that translate, adds to
 :math:`\ddot d` (the row is conservative there).  Because the row acts on the wheel
 accelerations through :math:`S`, the platform can only answer by rolling and turning:
 it never slides sideways past an obstacle.
