@@ -52,11 +52,11 @@ def test_every_run_s_robot_is_checked_before_any_work_naming_its_axis_values(tmp
 def test_a_track_axis_reaches_the_robot_and_each_run_has_its_columns(tmp_path):
     path = str(write(tmp_path))
     spec = spec_from_dict(
-        {"base": {**SHORT, "robot": path, "wheels": WHEELS},
-         "grid": {"track": [0.5, 0.6], "lock": [[], ["head_joint"]]}}, "s.toml"
+        {"base": {**SHORT, "robot": path, "wheels": WHEELS, "lock": ["head_joint"]},
+         "grid": {"track": [0.5, 0.6]}}, "s.toml"
     )  # fmt: skip
     runs = expand(spec)
-    assert len(runs) == 4
+    assert len(runs) == 2
     check_runs(runs, spec)
     for r in runs:
         robot, _ = run_robot(r.options)
@@ -65,6 +65,7 @@ def test_a_track_axis_reaches_the_robot_and_each_run_has_its_columns(tmp_path):
     row = run_one(runs[0].run_id, runs[0].options)
     assert row["status"] == STATUS_OK, row["error"]
     assert row["robot"] == path and row["wheels"] == '["wheel_right_joint", "wheel_left_joint"]'
+    assert row["lock"] == '["head_joint"]'
     assert set(ROBOT_KEYS) <= set(schema().names)
 
 
@@ -72,3 +73,18 @@ def test_the_geometry_s_track_is_taken_when_no_track_is_given(tmp_path):
     options = expand(spec_from_dict({"base": {"robot": str(write(tmp_path)), "wheels": WHEELS}}))
     robot, _ = run_robot(options[0].options)
     assert 2.0 * robot.constraints.half_track == pytest.approx(2.0 * (B + 0.01), abs=1e-9)
+
+
+def test_the_cli_refuses_a_robot_axis_in_one_line_before_any_run(tmp_path, capsys):
+    from locoman.cli import main
+
+    arm = tmp_path / "arm.urdf"
+    arm.write_text('<robot name="arm"><link name="base_link"/></robot>')
+    spec = tmp_path / "robots.toml"
+    spec.write_text(f'[base]\nduration = 0.2\n[grid]\nrobot = ["{arm}", "tiago"]\n')
+    code = main(["sweep", str(spec), "--out", str(tmp_path / "out"), "--workers", "1"])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2
+    assert err[-1].startswith("locoman: error: sweep spec ") and f"robot = '{arm}'" in err[-1]
+    assert "has no driving wheels: it has no moving joint" in err[-1]
+    assert not (tmp_path / "out" / "runs.parquet").exists()

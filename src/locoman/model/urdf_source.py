@@ -19,6 +19,7 @@ from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import coal
 import pinocchio as pin
 
 from locoman.errors import ModelError, PackageError
@@ -100,6 +101,11 @@ def _parse_xml(path: Path, text: str) -> ET.Element:
         kind = _OTHER_FORMATS.get(root.tag, f"an XML file whose root element is <{root.tag}>")
         raise ModelError(
             f"'{path}' is {kind}, not a URDF (root element <robot>); give the robot's URDF file"
+        )
+    if root.find("link") is None:
+        raise ModelError(
+            f"'{path}' has no <link>: it describes no robot (files like it hold xacro macros or "
+            "properties for a robot's description to include); give the robot's own file"
         )
     _check_tree(path, root)
     return root
@@ -213,6 +219,15 @@ def _gist(lines: list[str]) -> str:
     return "; ".join(kept)
 
 
+_COLLISION_MESHES = coal.CachedMeshLoader()
+"""Collision meshes, read once per process (a file read again if it changed on disk), with
+the bounding volumes Coal's distances use."""
+_VISUAL_MESHES = coal.CachedMeshLoader(coal.BV_OBB)
+"""Visual meshes, read once per process: drawn and measured (their vertices), never given to
+a distance query, so their bounding-volume tree is the cheapest one Python can still read
+(2.3x faster to build than the default for Vega's 290 000 visual vertices)."""
+
+
 def parse_models(
     description: Description, root_joint: pin.JointModel | None = None
 ) -> tuple[pin.Model, pin.GeometryModel, pin.GeometryModel]:
@@ -220,19 +235,38 @@ def parse_models(
 
     :raises ModelError: naming the file and the parser's own reason.
     """
-    xml = description.xml
+
+    def build(xml: str):
+        model = pin.buildModelFromXML(xml) if root_joint is None else (
+            pin.buildModelFromXML(xml, root_joint)
+        )  # fmt: skip
+        collision = pin.buildGeomFromUrdfString(
+            model, xml, pin.GeometryType.COLLISION, mesh_loader=_COLLISION_MESHES
+        )
+        visual = pin.buildGeomFromUrdfString(
+            model, xml, pin.GeometryType.VISUAL, mesh_loader=_VISUAL_MESHES
+        )
+        return model, collision, visual
+
+    return _parsed(description, build)
+
+
+def parse_kinematics(description: Description, root_joint: pin.JointModel) -> pin.Model:
+    """Return the model of ``description`` under ``root_joint`` without its geometry (no
+    mesh is read).
+
+    :raises ModelError: naming the file and the parser's own reason.
+    """
+    return _parsed(description, lambda xml: pin.buildModelFromXML(xml, root_joint))
+
+
+def _parsed(description: Description, build):
     try:
         with captured_stderr() as lines:
-            if root_joint is None:
-                model = pin.buildModelFromXML(xml)
-            else:
-                model = pin.buildModelFromXML(xml, root_joint)
-            collision = pin.buildGeomFromUrdfString(model, xml, pin.GeometryType.COLLISION)
-            visual = pin.buildGeomFromUrdfString(model, xml, pin.GeometryType.VISUAL)
+            return build(description.xml)
     except (ValueError, RuntimeError) as exc:
         gist = _gist(lines) or " ".join(str(exc).split()) or type(exc).__name__
         raise ModelError(
             f"'{description.path}' is not a valid URDF model ({gist}); fix the file (one root "
             "link, unique joint and link names, known joint types, numbers where numbers go)"
         ) from None
-    return model, collision, visual
