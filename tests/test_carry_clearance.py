@@ -202,10 +202,10 @@ PASSING = {
     "touching": (1.25, {"trajectory": "curve", "speed": 0.3, "duration": 14.0}),
     "bases": (1.0, {"trajectory": "curve", "speed": 0.2, "duration": 20.0}),
 }
-"""On the curve the bar turns by about 90 deg and the slave swings behind the master.
-touching: with a 1.25 m bar at 0.3 m/s the slave's wrist runs onto the master's platform,
-beside its axle (across its heading); bases: with a 1.0 m bar at 0.2 m/s the two platforms
-pass each other a few centimetres apart."""
+"""On the curve the bar turns and the slave swings towards the master.  touching: with a
+1.25 m bar at 0.3 m/s (the bar turns by about 90 deg) the slave's wrist runs onto the
+master's platform, beside its axle (across its heading); bases: with a 1.0 m bar at
+0.2 m/s the two platforms pass each other a few centimetres apart."""
 
 
 def _passing(name: str, controller: str) -> dict:
