@@ -55,10 +55,10 @@ CHECKS = [
      ("wheel_right_joint", "wheel_left_joint"), 0.0985, 0.4044, 8, True),
     ("dexmate-urdf", "humanoid/vega_1/vega_1.urdf", ("R_wheel_j2", "L_wheel_j2"),
      0.0874, 0.4499, 10, True),
+    ("dexmate-urdf", "humanoid/vega_1p/vega_1p_collision_spheres.collision.urdf",
+     ("R_wheel_j2", "L_wheel_j2"), 0.0865, 0.4499, 10, True),
     ("hello-robot-stretch-urdf", _STRETCH, _STRETCH_WHEELS, 0.0508, 0.3153, 8, True),
     ("mani-skill", "fetch/fetch.urdf", ("r_wheel_joint", "l_wheel_joint"),
-     0.0603, 0.3748, 8, True),
-    ("mani-skill", "fetch/fetch_torso_up.urdf", ("r_wheel_joint", "l_wheel_joint"),
      0.0603, 0.3748, 8, True),
 ]  # fmt: skip
 """Files that check, with their wheels, and the numbers their makers publish."""
@@ -106,6 +106,9 @@ REFUSALS = [
     ("rtb-data", "qut_frankie_description/robots/frankie_arm.xacro", None, "has no <link>", False),
     ("mani-skill", "fetch/fetch.urdf", None, "its wheel joints r_wheel_joint, l_wheel_joint are "
      "fixed joints with an <axis>", False),
+    ("mani-skill", "fetch/fetch_torso_up.urdf", None, "arms or hands, no wheeled base", False),
+    ("dexmate-urdf", "humanoid/vega_1u/vega_1u.urdf", None, "arms or hands, no wheeled base",
+     False),
     ("rtb-data", "clearpath_ridgeback_description/urdf/ridgeback.urdf.xacro", None,
      "its base moves on virtual_joint1, virtual_joint2, virtual_joint3", False),
     ("rtb-data", "clearpath_ridgeback_description/urdf/ridgeback.urdf.xacro",
