@@ -180,3 +180,36 @@ def test_a_file_that_checks_measures_its_wheels_as_published(
     assert r == pytest.approx(radius, rel=0.01)
     assert two_b == pytest.approx(track, rel=0.005)
     assert f"arm joints ({arm})" in out
+
+
+RUNS = [
+    # package, file, wheels, controller, exit status, words of a refusal
+    ("example-robot-data", "tiago_description/robots/tiago.urdf",
+     ("wheel_right_joint", "wheel_left_joint"), "paper", 0, ""),
+    ("dexmate-urdf", "humanoid/vega_1p/vega_1p_gripper.urdf", ("R_wheel_j2", "L_wheel_j2"),
+     "qp", 0, ""),
+    ("hello-robot-stretch-urdf", _STRETCH, _STRETCH_WHEELS, "qp", 0, ""),
+    ("hello-robot-stretch-urdf", _STRETCH, _STRETCH_WHEELS, "paper", 2,
+     "m from the wheel axle line"),
+    ("mani-skill", "fetch/fetch.urdf", ("r_wheel_joint", "l_wheel_joint"), "paper", 0, ""),
+]  # fmt: skip
+"""Files that check, run briefly: a run, or the paper law's one-line refusal."""
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(("package", "name", "wheels", "controller", "status", "words"), RUNS,
+                         ids=[f"{Path(r[1]).stem}-{r[3]}" for r in RUNS])  # fmt: skip
+def test_a_file_that_checks_runs_or_is_refused_in_one_line(
+    capsys, tmp_path, package, name, wheels, controller, status, words
+):
+    path = _path(package, name)
+    code = main(["simulate", "--robot", str(path), "--wheels", *wheels, "--controller", controller,
+                 "--duration", "0.2", "--out", str(tmp_path / "out")])  # fmt: skip
+    err = capsys.readouterr().err
+    assert code == status, err
+    if status == 2:
+        lines = err.strip().splitlines()
+        assert len(lines) == 1 and words in lines[0], err
+        assert not (tmp_path / "out").exists()
+    else:
+        assert (tmp_path / "out" / "metrics.json").is_file()
