@@ -31,22 +31,31 @@ def test_a_steering_joint_named_as_a_wheel_is_named_a_steering_joint(tmp_path):
         load_robot_urdf(path, WHEELS)
 
 
-def test_the_steering_joint_s_refusal_names_the_wheel_below_it(tmp_path):
-    steer = (
-        '<link name="steer_link"><inertial><mass value="0.5"/><inertia ixx="1e-3" ixy="0" '
-        'ixz="0" iyy="1e-3" iyz="0" izz="1e-3"/></inertial></link>'
-        '<joint name="steer_joint" type="revolute"><parent link="base_link"/><child '
-        'link="steer_link"/><axis xyz="0 0 1"/><limit lower="-1" upper="1" effort="1" '
-        'velocity="1"/></joint>'
-    )
-    path = _edited(
-        tmp_path, '<link name="wheel_right_link">', steer + '<link name="wheel_right_link">'
-    )
-    text = path.read_text().replace(
+def _hang_right_wheel(tmp_path, *mounts: tuple[str, str, str]):
+    """Write the quirkbot with its right wheel hung from the platform on ``mounts``, each
+    (joint name, type, axis), the first on the platform."""
+    parts, parent = [], "base_link"
+    for name, kind, axis in mounts:
+        limit = (
+            '<limit lower="-1" upper="1" effort="1" velocity="1"/>' if kind != "continuous" else ""
+        )
+        parts.append(
+            f'<link name="{name}_link"><inertial><mass value="0.5"/><inertia ixx="1e-3" ixy="0" '
+            'ixz="0" iyy="1e-3" iyz="0" izz="1e-3"/></inertial></link>'
+            f'<joint name="{name}" type="{kind}"><parent link="{parent}"/><child '
+            f'link="{name}_link"/><axis xyz="{axis}"/>{limit}</joint>'
+        )
+        parent = f"{name}_link"
+    path = _edited(tmp_path, "</robot>", "".join(parts) + "</robot>")
+    path.write_text(path.read_text().replace(
         '<parent link="base_link"/><child link="wheel_right_link"/>',
-        '<parent link="steer_link"/><child link="wheel_right_link"/>',
-    )
-    path.write_text(text)
+        f'<parent link="{parent}"/><child link="wheel_right_link"/>',
+    ))  # fmt: skip
+    return path
+
+
+def test_the_steering_joint_s_refusal_names_the_wheel_below_it(tmp_path):
+    path = _hang_right_wheel(tmp_path, ("steer_joint", "revolute", "0 0 1"))
     with pytest.raises(JointError, match="'steer_joint' .* steering joint, not a wheel; the wheel "
                        "it steers is 'wheel_right_joint'"):  # fmt: skip
         load_robot_urdf(path, ("steer_joint", "wheel_left_joint"))
@@ -56,37 +65,32 @@ def test_the_steering_joint_s_refusal_names_the_wheel_below_it(tmp_path):
 
 def test_a_caster_s_wheel_named_as_a_driving_wheel_is_named_a_caster_s(tmp_path):
     # PR2's base: each wheel turns below a swivel that turns without end
-    swivel = (
-        '<link name="swivel_link"><inertial><mass value="0.5"/><inertia ixx="1e-3" ixy="0" '
-        'ixz="0" iyy="1e-3" iyz="0" izz="1e-3"/></inertial></link>'
-        '<joint name="swivel_joint" type="continuous"><parent link="base_link"/><child '
-        'link="swivel_link"/><axis xyz="0 0 1"/></joint>'
-    )
-    path = _edited(tmp_path, "</robot>", swivel + "</robot>")
-    path.write_text(path.read_text().replace(
-        '<parent link="base_link"/><child link="wheel_right_link"/>',
-        '<parent link="swivel_link"/><child link="wheel_right_link"/>',
-    ))  # fmt: skip
+    path = _hang_right_wheel(tmp_path, ("swivel_joint", "continuous", "0 0 1"))
     with pytest.raises(JointError, match="'wheel_right_joint' .* turns on 'swivel_joint', a swivel "
                        "without end about the vertical: it is a caster's wheel"):  # fmt: skip
         load_robot_urdf(path, WHEELS)
 
 
 def test_a_wheel_at_the_end_of_a_leg_is_refused_naming_the_leg_joints(tmp_path):
-    knee = (
-        '<link name="knee_link"><inertial><mass value="0.5"/><inertia ixx="1e-3" ixy="0" '
-        'ixz="0" iyy="1e-3" iyz="0" izz="1e-3"/></inertial></link>'
-        '<joint name="knee_joint" type="revolute"><parent link="knee_link"/><child '
-        'link="suspension_link"/><axis xyz="0 1 0"/><limit lower="-1" upper="1" effort="1" '
-        'velocity="1"/></joint>'
+    path = _hang_right_wheel(
+        tmp_path, ("hip_joint", "revolute", "0 0 1"), ("knee_joint", "revolute", "0 1 0")
     )
-    path = _edited(
-        tmp_path, '<child link="suspension_link"/>', '<child link="knee_link"/>', suspension=True
-    )
-    path.write_text(path.read_text().replace("</robot>", knee + "</robot>"))
-    words = r"hangs on 2 joints \(suspension_joint, knee_joint\): a leg, an arm or a swinging"
+    words = r"hangs on 2 joints \(hip_joint, knee_joint\): a leg, an arm or a swinging"
     with pytest.raises(JointError, match=f"'wheel_right_joint' .* {words} suspension"):
         load_robot_urdf(path, WHEELS)
+
+
+def test_a_wheel_on_one_horizontal_hinge_is_a_leg_s_not_a_platform_s(tmp_path):
+    # a knee that turns without end (Minitaur's) below its motor: not a driving wheel
+    path = _hang_right_wheel(tmp_path, ("motor_joint", "revolute", "1 0 0"))
+    with pytest.raises(JointError, match=r"hangs on 1 joint \(motor_joint\): a leg, an arm"):
+        load_robot_urdf(path, WHEELS)
+
+
+def test_a_wheel_on_a_suspension_slide_is_taken_and_its_slide_locked(tmp_path):
+    robot = load_robot_urdf(_hang_right_wheel(tmp_path, ("slide_joint", "prismatic", "0 0 1")),
+                            WHEELS)  # fmt: skip
+    assert any("slide_joint" in n for n in robot.notes)
 
 
 def test_wheels_without_friction_in_the_simulator_are_a_mecanum_base(tmp_path):
