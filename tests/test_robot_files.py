@@ -41,6 +41,8 @@ ROOTS = {
     "hello-robot-stretch-urdf": lambda: _folder("stretch_urdf"),
     "pybullet": lambda: _folder("pybullet_data"),
     "mani-skill": lambda: _folder("mani_skill", "assets", "robots"),
+    "hello-robot-stretch4-urdf": lambda: _folder("stretch4_urdf"),
+    "airo-models": lambda: _folder("airo_models"),
 }
 """Where each package keeps its robot files (None: not installed)."""
 
@@ -133,6 +135,13 @@ REFUSALS = [
      "hangs on 1 joint (motor_back_rightL_joint): a leg, an arm or a swinging suspension", False),
     ("pybullet", "cartpole.urdf", None, "only one joint, 'cart_to_pole'", False),
     ("pybullet", "cube.urdf", None, "it has no moving joint (one rigid body)", False),
+    ("hello-robot-stretch4-urdf", "SE4.xacro", None,
+     "could not be expanded (No such file or directory: ", False),
+    ("airo-models", "mobile_platforms/kelo_robile/urdf/mobi.urdf", None,
+     "it has no moving joint (one rigid body)", False),
+    ("airo-models", "mobile_platforms/kelo_robile/urdf/wheel_brick.urdf", None,
+     "its wheel joints pivot_link-left_hub_wheel_link, pivot_link-right_hub_wheel_link are fixed",
+     False),
     ("hello-robot-stretch-urdf", "RE1V0/stretch_description_RE1V0_tool_none.urdf",
      _STRETCH_WHEELS, "cannot move the end effector in every direction", True),
 ]  # fmt: skip
@@ -151,6 +160,21 @@ def _check(capsys, path: Path, wheels) -> tuple[int, str, str]:
     code = main(argv)
     out, err = capsys.readouterr()
     return code, out, err
+
+
+def test_stretch_4_with_its_arguments_is_named_an_omni_wheel_base(capsys):
+    # SE4.xacro expands with its batch, tool and package path; its three wheels sit 120
+    # degrees apart, so any two named leave the third across their axle
+    path = _path("hello-robot-stretch4-urdf", "SE4.xacro")
+    given = [f"--xacro-arg={a}" for a in ("batch:=francis", "tool:=eoa_wrist_dw4_tool_sg4",
+                                           f"pkg_path:={path.parent}")]  # fmt: skip
+    code = main(["check-urdf", str(path), *given])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and "are wheel_0_joint, wheel_1_joint, wheel_2_joint" in err[-1], err
+    code = main(["check-urdf", str(path), *given, "--wheels", "wheel_0_joint", "wheel_1_joint"])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(err) == 1, err
+    assert "wheels wheel_2_joint on axles across the driving wheels': omni wheels" in err[0]
 
 
 def _cases(rows, slow_index: int):

@@ -6,7 +6,7 @@ joints that could be them, or says why it has none."""
 from __future__ import annotations
 
 import pytest
-from robot_quirks import HALF_PI, write
+from robot_quirks import HALF_PI, B, write
 
 from locoman.errors import JointError, ParameterError
 from locoman.model.robot_urdf import load_robot_urdf
@@ -133,3 +133,16 @@ def test_an_arm_without_wheels_is_named_an_arm_on_a_fixed_base(tmp_path):
     with pytest.raises(ParameterError, match="has no driving wheels: none of its 2 moving joints .*"
                        "1 chain from the root link: arms or hands, no wheeled base"):  # fmt: skip
         load_own_base_robot(str(path))
+
+
+def test_a_further_wheel_across_the_axle_is_an_omni_wheel_even_when_locked(tmp_path):
+    # Stretch 4's base: three wheels on axles 120 degrees apart, no rollers in the file
+    path = write(tmp_path, extra_wheels=1)
+    text = path.read_text()
+    old = f'<origin xyz="0.3 {B} 0" rpy="-{HALF_PI} 0 0"/>'
+    assert old in text
+    path.write_text(text.replace(old, f'<origin xyz="0.3 {B} 0" rpy="-{HALF_PI} 0 2.0944"/>'))
+    for lock in ((), ("extra_wheel_0_joint",)):
+        with pytest.raises(JointError, match="wheels extra_wheel_0_joint on axles across the "
+                           "driving wheels': omni wheels"):  # fmt: skip
+            load_robot_urdf(path, WHEELS, lock=lock)

@@ -29,11 +29,10 @@ from locoman.errors import FrameError, InertiaError, JointError
 
 from .arms import load_urdf_models
 from .inertia import check_model_inertias
-from .joints import joint_motion
 from .manipulability import Task
 from .robot import MobileManipulator, resolve_frame
-from .virtual_base import read_as_real_base
-from .wheel_roles import check_named_wheels, frictionless_links
+from .virtual_base import read_as_real_base, virtual_base_joints
+from .wheel_roles import check_named_wheels, crossing_wheels, frictionless_links
 from .wheels import find_axle, other_wheels
 
 _EE_WORDS = {"ee", "eef", "tool", "tcp", "effector", "grasp", "grasping"}
@@ -77,30 +76,6 @@ def _lock_configuration(model: pin.Model) -> np.ndarray:
     return q
 
 
-def virtual_base_joints(model: pin.Model) -> list[str]:
-    """Return the joints right under the platform that move it in the plane: a revolute
-    about the vertical and prismatic joints along the floor, chained (a base modelled
-    kinematically, as the Robotics Toolbox models Frankie's), or [] if there are none."""
-    found: list[str] = []
-    kinds: list[str] = []
-    parent = 1
-    while True:
-        children = [j for j in range(2, model.njoints) if model.parents[j] == parent]
-        if len(children) != 1 or model.joints[children[0]].nv != 1:
-            break
-        j = children[0]
-        kind, axis = joint_motion(model, j)
-        axis = model.jointPlacements[j].rotation @ axis
-        turns = kind == "revolute" and abs(axis[2]) > 1.0 - 1e-6
-        slides = kind == "prismatic" and abs(axis[2]) < 1e-6
-        if not (turns or slides) or (turns and any(k == "revolute" for k in kinds)):
-            break  # one turn and slides along the floor: past them is the arm
-        kinds.append(kind)
-        found.append(model.names[j])
-        parent = j
-    return found if len(found) >= 2 else []
-
-
 def _check_joint_names(
     model: pin.Model, names: Iterable[str], what: str, path: Path, fixed: set[str]
 ) -> None:
@@ -133,6 +108,8 @@ _BASES = {
     "frictionless": "wheels {names} have no friction in the description's Gazebo contact model "
     "(mu1 or mu2 = 0): mecanum or omni wheels whose rollers it does not model, a mecanum or "
     "omni-wheel base",
+    "crossing": "wheels {names} on axles across the driving wheels': omni wheels (a rigid "
+    "wheel there could not roll), an omni-wheel base",
     "rollers": "rollers on the wheels, {names}: a mecanum or omni-wheel base",
     "steered": "steered wheels {names} (each below a steering joint): a swerve or Ackermann base",
     "fixed axle": "further wheels {names} on their own axles: a four-wheel or skid-steer base, "
@@ -151,8 +128,11 @@ def _refuse_other_bases(
     found = other_wheels(model, wheels, geometries)
     rolling = (*wheels, *found["fixed axle"], *found["steered"])
     slippery = [n for n in rolling if link_of_joint(model, model.getJointId(n)) in frictionless]
+    crossing = crossing_wheels(model, wheels, found["fixed axle"])
     if slippery:  # it explains the further wheels too: the one reason
         found = {"frictionless": slippery}
+    elif crossing:
+        found = {"crossing": crossing}
     locked = [n for n in found.get("fixed axle", ()) if n in lock]
     if "fixed axle" in found:
         found["fixed axle"] = [n for n in found["fixed axle"] if n not in lock]

@@ -15,7 +15,8 @@ from pathlib import Path
 from locoman.errors import ModelError, ParameterError
 
 from .robot import MobileManipulator
-from .robot_urdf import load_robot_urdf, virtual_base_joints
+from .robot_urdf import load_robot_urdf
+from .virtual_base import virtual_base_joints
 
 
 @dataclass(frozen=True)

@@ -86,10 +86,26 @@ def _expand_xacro(path: Path, resolver: PackageResolver, arguments: Mapping[str,
         gist = _gist(lines) or " ".join(str(exc).split()) or type(exc).__name__
         raise ModelError(
             f"'{path}' is a xacro file that could not be expanded ({gist}); give its arguments "
-            "as xacro_args={'NAME': 'VALUE'} and its packages as package_dirs, or expand it "
-            f"yourself (xacro {path.name} > robot.urdf) and load the result",
+            f"as xacro_args={{'NAME': 'VALUE'}}{_declared_arguments(path)} and its packages as "
+            f"package_dirs['NAME'] = DIR, or expand it yourself (xacro {path.name} > robot.urdf) "
+            "and load the result",
             parameter="xacro_args",
         ) from None
+
+
+def _declared_arguments(path: Path) -> str:
+    """Return ' (its arguments: NAME, default VALUE; ...)' of the xacro file's own
+    ``<xacro:arg>`` declarations, or '' if it declares none."""
+    try:
+        root = ET.parse(path).getroot()
+    except (ET.ParseError, OSError):
+        return ""
+    declared = [(e.get("name"), e.get("default")) for e in root.iter()
+                if e.tag.rsplit("}", 1)[-1] == "arg" and e.get("name")]  # fmt: skip
+    if not declared:
+        return ""
+    shown = "; ".join(f"{n}, default {d!r}" if d is not None else n for n, d in declared)
+    return f" (its arguments: {shown})"
 
 
 def _parse_xml(path: Path, text: str) -> ET.Element:

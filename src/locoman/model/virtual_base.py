@@ -21,8 +21,10 @@ import xml.etree.ElementTree as ET
 from collections.abc import Iterable
 
 import numpy as np
+import pinocchio as pin
 
 from .inertia import NEGLIGIBLE_MASS
+from .joints import joint_motion
 
 _PLANAR = {"prismatic", "revolute", "continuous"}
 
@@ -110,3 +112,27 @@ def read_as_real_base(root: ET.Element, wheels: Iterable[str]) -> list[str]:
             "kinematic base): made continuous about their <axis>"
         )
     return notes
+
+
+def virtual_base_joints(model: pin.Model) -> list[str]:
+    """Return the joints right under the platform that move it in the plane: a revolute
+    about the vertical and prismatic joints along the floor, chained (a base modelled
+    kinematically, as the Robotics Toolbox models Frankie's), or [] if there are none."""
+    found: list[str] = []
+    kinds: list[str] = []
+    parent = 1
+    while True:
+        children = [j for j in range(2, model.njoints) if model.parents[j] == parent]
+        if len(children) != 1 or model.joints[children[0]].nv != 1:
+            break
+        j = children[0]
+        kind, axis = joint_motion(model, j)
+        axis = model.jointPlacements[j].rotation @ axis
+        turns = kind == "revolute" and abs(axis[2]) > 1.0 - 1e-6
+        slides = kind == "prismatic" and abs(axis[2]) < 1e-6
+        if not (turns or slides) or (turns and any(k == "revolute" for k in kinds)):
+            break  # one turn and slides along the floor: past them is the arm
+        kinds.append(kind)
+        found.append(model.names[j])
+        parent = j
+    return found if len(found) >= 2 else []

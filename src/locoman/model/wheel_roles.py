@@ -121,6 +121,16 @@ def check_named_wheels(model: pin.Model, wheels: Iterable[str], source: str) -> 
             )
 
 
+def crossing_wheels(model: pin.Model, wheels: tuple[str, str], others: Iterable[str]) -> list[str]:
+    """Return the wheels among ``others`` whose axle crosses the first driving wheel's (by
+    more than 10 degrees): a rigid wheel there could not roll as the base drives, so they
+    are omni wheels (Stretch 4's three wheels at 120 degrees)."""
+    data = _neutral(model)
+    axle = _world_axis(model, data, model.getJointId(wheels[0]))
+    return [name for name in others
+            if abs(_world_axis(model, data, model.getJointId(name)) @ axle) < VERTICAL]  # fmt: skip
+
+
 def frictionless_links(root: ET.Element) -> set[str]:
     """Return the links whose Gazebo contact model in a parsed URDF ``root`` has a friction
     coefficient ``mu1`` or ``mu2`` of 0: how descriptions simulate mecanum and omni wheels
