@@ -137,3 +137,16 @@ def test_hostile_robot_options_are_refused_before_any_work(capsys, tmp_path, arg
     assert len(lines) == 1 and lines[0].startswith("locoman: error:"), err
     assert needle in lines[0] and "Traceback" not in err
     assert not out.exists()
+
+
+def test_a_carry_whose_grasps_start_under_the_floor_is_refused(capsys, tmp_path):
+    # Vega-1's left arm at its preferred configuration holds its end effector 0.69 m below
+    # its base frame: MuJoCo threw the bar out of the floor and it dropped at 0.00 s (1759 N)
+    if importlib.util.find_spec("dexmate_urdf") is None:
+        pytest.skip("dexmate-urdf is not installed (pip install dexmate-urdf)")
+    out = tmp_path / "out"
+    code = main(["carry", "--robot", "vega_1", "--out", str(out)])
+    err = capsys.readouterr().err
+    assert code == 2 and not out.exists()
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and "starts 0.657 m too low" in lines[0], err

@@ -303,6 +303,26 @@ def check_carry_request(s: CarryScenario, robots, references) -> None:
                 f"to hold its share of a {s.obj.mass:g} kg object, more than its motor's "
                 f"{stall[worst]:g} N m: the arms cannot lift it; choose a lighter object"
             )
+    check_above_floor(s.obj, robots, references)
+
+
+def check_above_floor(obj: CarriedObject, robots, references) -> None:
+    """Refuse an object whose grasps start under the floor (the end effectors at their
+    preferred configurations), where MuJoCo would throw it out of the floor at once.
+
+    :raises ParameterError: the object's underside at a grasp is below the floor (named).
+    """
+    from locoman.sim.plants.mujoco_robot import platform_floor
+
+    depth = obj.half_sizes()[2]
+    for role, robot, ref in zip(ROLES, robots, references, strict=True):
+        above = start_of_path(robot, ref, "ee")[2] - depth - platform_floor(robot)
+        if above < 0.0:
+            raise ParameterError(
+                f"the {role}'s end effector '{robot.ee_frame}' starts {-above:.3g} m too low: "
+                f"at its preferred configuration it holds the object's underside below the "
+                "floor, so the object cannot be grasped there; choose another end effector"
+            )
 
 
 def _robot_loop(robot, reference, view, controller, operator, s: Scenario, steps: int) -> Loop:
