@@ -46,6 +46,10 @@ def _fetch_urdf() -> Path:
 def _robot(name: str):
     if name.startswith("vega") and importlib.util.find_spec("dexmate_urdf") is None:
         pytest.skip("dexmate-urdf is not installed (pip install dexmate-urdf)")
+    if name.startswith("stretch") and importlib.util.find_spec("stretch_urdf") is None:
+        pytest.skip(
+            "hello-robot-stretch-urdf is not installed (pip install hello-robot-stretch-urdf)"
+        )
     if name not in _LOADED:
         robot = (
             load_robot_urdf(_fetch_urdf(), wheels=("r_wheel_joint", "l_wheel_joint"))
@@ -56,7 +60,7 @@ def _robot(name: str):
     return _LOADED[name]
 
 
-def _compare(name: str, controller: str, path: str, duration: float) -> None:
+def _compare(name: str, controller: str, path: str, duration: float) -> dict:
     robot, reference = _robot(name)
     runs = {}
     for plant in ("full", "mujoco"):
@@ -78,6 +82,7 @@ def _compare(name: str, controller: str, path: str, duration: float) -> None:
     assert mj["wheel_slip_longitudinal_max_mps"] < 1e-3
     assert mj["wheel_slip_lateral_max_mps"] < 1e-3
     assert mj["max_tracking_error_m"] <= 1.5 * full["max_tracking_error_m"]
+    return runs
 
 
 @pytest.mark.parametrize("controller", ["paper", "qp"])
@@ -112,3 +117,29 @@ def test_the_pulling_hand_holds_the_tip_where_the_controller_sees_it(tmp_path):
     plant.reset(theta)
     plant.apply_operator(OperatorAction(0.0, tip))
     np.testing.assert_allclose(plant.data.act, plant.data.site_xpos[plant.mj.grip_site], atol=1e-9)
+
+
+def _stretch(name: str, path: str, duration: float) -> dict:
+    """Stretch with the QP (its P_r, 0.021 m from the axle, leaves the paper law out): on
+    both plants no QP failure and no limit passed, the end effector within 2 mm of the hand
+    (measured 1.5-1.6 mm), and _compare's claims."""
+    runs = _compare(name, "qp", path, duration)
+    for plant, values in runs.items():
+        assert values["ee_tracking_error_max_m"] < 2e-3, plant
+        assert values["max_limit_violation"] <= 1e-9, plant
+    return runs
+
+
+def test_stretch_turns_with_a_sideways_path_in_mujoco():
+    """The line runs along Stretch's wheel axle, where its arm reaches: the platform turns to
+    drive along it (heading past 0.5 rad in 2 s) instead of leaving the arm to telescope
+    into its limits at 0.1 m/s, and its light wheels (5.1e-5 kg m^2) grip (slip < 1 mm/s)."""
+    runs = _stretch("stretch_se3", "line", 2.0)
+    assert abs(runs["mujoco"]["heading_final_deg"]) > 30.0
+
+
+@pytest.mark.acceptance
+@pytest.mark.parametrize("path", ["line", "slant", "curve"])
+@pytest.mark.parametrize("name", ["stretch_se3", "stretch_re2"])
+def test_stretch_in_mujoco_for_20_s(name, path):
+    _stretch(name, path, 20.0)
