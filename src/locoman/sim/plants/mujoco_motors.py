@@ -121,3 +121,25 @@ def wheel_inverse_inertia(model: mujoco.MjModel, dofs: np.ndarray) -> np.ndarray
         mujoco.mj_solveM(model, data, column, unit)
         out[k] = column[0, dof]
     return out
+
+
+def wheels_grip(
+    model: mujoco.MjModel,
+    data: mujoco.MjData,
+    wheel_geoms: np.ndarray,
+    radius: np.ndarray,
+    slip: np.ndarray,
+    torques: np.ndarray,
+) -> np.ndarray:
+    """Return (2,) True for the wheels that grip the floor now: each slips (``slip``, (2, 2)
+    [m/s]) slower than GRIP_SLIP and its commanded traction |tau| / r lies within the
+    friction mu N of its contact (a wheel MuJoCo has not loaded does not grip)."""
+    capacity, force = np.zeros(2), np.zeros(6)
+    for i in range(data.ncon):
+        contact = data.contact[i]
+        for k, geom in enumerate(wheel_geoms[:2]):
+            if geom in (contact.geom1, contact.geom2):
+                mujoco.mj_contactForce(model, data, i, force)
+                capacity[k] += contact.friction[0] * max(force[0], 0.0)
+    slow = np.abs(slip).max(axis=1) <= GRIP_SLIP
+    return slow & (np.abs(torques[:2]) <= radius[:2] * capacity)

@@ -38,7 +38,7 @@ from locoman.sim.plants.mujoco_model import (
     SceneAddition,
     build_mujoco_model,
 )
-from locoman.sim.plants.mujoco_motors import GRIP_SLIP, MujocoMotors, wheel_inverse_inertia
+from locoman.sim.plants.mujoco_motors import MujocoMotors, wheel_inverse_inertia, wheels_grip
 from locoman.sim.plants.mujoco_robot import platform_floor
 from locoman.sim.plants.mujoco_settle import settle
 from locoman.sim.plants.mujoco_warnings import MujocoWarnings
@@ -142,7 +142,6 @@ class MujocoPlant:
         self._wheel_bodies = self.model.geom_bodyid[self.mj.wheel_geoms]
         self._wheel_axes = self.model.jnt_axis[self.model.dof_jntid[self.mj.joint_dofs[:2]]]
         self._radius = self.model.geom_size[self.mj.wheel_geoms, 0]
-        self._contact_force = np.zeros(6)
         self._floor = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_GEOM, "floor")
         self._floor_height = float(self.model.geom_pos[self._floor, 2])
         # the hand is in the controller's world, whose ground is the platform frame's plane;
@@ -248,7 +247,9 @@ class MujocoPlant:
             )
         m, d = self.model, self.data
         start = d.time
-        self.saturated = self.motors.apply(d, torques, self._gripping(torques))
+        grips = np.zeros(self._n, dtype=bool)
+        grips[:2] = wheels_grip(m, d, self.mj.wheel_geoms, self._radius, self.wheel_slip(), torques)
+        self.saturated = self.motors.apply(d, torques, grips)
         with self.warnings.collecting():
             if self.scene:  # kinematic bodies move every physics step, not once a period
                 for _ in range(self.substeps):
@@ -293,25 +294,6 @@ class MujocoPlant:
             pose=self._pose(),
             wrench=None if self._wrench is None else data[self._wrench].copy(),
         )
-
-    def _gripping(self, torques: np.ndarray) -> np.ndarray:
-        """Return one flag per motor: the wheels that grip the floor now (each slips slower
-        than GRIP_SLIP and its commanded traction |tau| / r lies within the friction mu N
-        of its contact; a wheel MuJoCo has not loaded yet, as one may be at the start, does
-        not grip), False for the arm's."""
-        m, d = self.model, self.data
-        capacity = np.zeros(2)
-        force = self._contact_force
-        for i in range(d.ncon):
-            contact = d.contact[i]
-            for k, geom in enumerate(self.mj.wheel_geoms[:2]):
-                if geom in (contact.geom1, contact.geom2):
-                    mujoco.mj_contactForce(m, d, i, force)
-                    capacity[k] += contact.friction[0] * max(force[0], 0.0)
-        slow = np.abs(self.wheel_slip()).max(axis=1) <= GRIP_SLIP
-        grips = np.zeros(self._n, dtype=bool)
-        grips[:2] = slow & (np.abs(torques[:2]) <= self._radius[:2] * capacity)
-        return grips
 
     def wheel_slip(self) -> np.ndarray:
         """Return the (2, 2) slip [m/s]: (longitudinal, lateral) speed of each wheel's
