@@ -24,3 +24,4 @@ def test_the_carry_choices_are_the_librarys():
     assert command.CARRY_PATHS == scenario.CARRY_PATHS
     assert command.SLAVE_PLATFORMS == scenario.SLAVE_PLATFORMS
     assert command.OBJECTS == tuple(world.OBJECTS)
+    assert command.CONTROLLERS == scenario.CONTROLLERS

@@ -66,9 +66,10 @@ def write_carry_outputs(
     distances = clearance_series(parts.robots, result, s.scenario.obstacles)
     values = carry_summary(parts, result, distances)
     scene = PathScene(s.scenario.obstacles, closest_approach(parts.robots, result, distances))
+    limit = " + collision limit" if s.scenario.controller.kind == "qp" else ""
     title = (
         f"{s.scenario.trajectory}, {' + '.join(s.arms)}, {s.obj.mass:g} kg {s.obj.shape}, "
-        f"slave {s.slave}"
+        f"slave {s.slave}{limit}"
     )
 
     def fill(folder: Path) -> None:

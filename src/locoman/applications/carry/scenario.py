@@ -59,6 +59,9 @@ SLAVE_PLATFORMS = ("held", "fixed_velocity", "paper")
 """held: wheels braked where they start; fixed_velocity: the paper's law drives the slave's
 reference point P_r at one fixed velocity, the path's mean velocity (start to end), told in
 advance; paper: the paper's law on the slave's own late, smoothed arm readings."""
+CONTROLLERS = ("paper", "qp")
+"""paper: the paper's law on each platform; qp: the law through the whole-body QP's
+collision limit (:mod:`locoman.applications.carry.avoiding`)."""
 CLEARANCE = 0.10
 """Smallest distance between the two robots' collision geometries at the start [m]."""
 MAX_LENGTH = 3.0
@@ -155,8 +158,8 @@ def _refuse_unsupported(s: Scenario) -> None:
         ),
         "controller kind": (
             s.controller.kind,
-            ("paper", "qp"),
-            "a platform runs the paper's law or the QP",
+            CONTROLLERS,
+            "a platform runs the paper's law, alone or through the collision limit",
         ),
         "operator": (s.plant.operator, "pull", "the operator pulls the master's guided point"),
         "mass scale": (s.plant.mass_scale, 1.0, "the MuJoCo world has no mass-scale model error"),
