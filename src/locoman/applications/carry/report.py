@@ -31,7 +31,7 @@ def carry_summary(parts: CarryParts, result: WorldResult, distances=None) -> dic
     (``distances``: the run's :func:`clearance_series`, computed here if not given)."""
     s = parts.scenario
     values = carry_metrics(result, s.obj.weight, s.grip.limit)
-    values["max_joint_limit_violation_rad"] = joint_limit_violation(result, parts.robots)
+    values.update(joint_limit_violation(result, parts.robots))
     base = s.scenario
     if distances is None:
         distances = clearance_series(parts.robots, result, base.obstacles)
