@@ -17,9 +17,11 @@ ROBOT_OPTIONS = ("arm", "robot", "ee", "wheels", "lock", "package_dir")
 
 
 def add_robot_options(parser: argparse.ArgumentParser, arm: str) -> None:
-    """Add the robot options to ``parser``; ``arm`` is the application's default arm."""
-    parser.add_argument("--arm", default=arm, help=f"arm on the LABMATE: name or URDF path "
+    """Add the robot options to ``parser``; ``arm`` is the application's default arm
+    (:func:`chosen_arm` gives it when ``--arm`` is not set)."""
+    parser.add_argument("--arm", help=f"arm on the LABMATE: name or URDF path "
                         f"(default {arm})")  # fmt: skip
+    parser.set_defaults(default_arm=arm)
     parser.add_argument(
         "--robot", help="a robot with its own base: a name (tiago) or a URDF/xacro path "
         "(with --wheels)",
@@ -64,7 +66,7 @@ def load_robot_of(args: argparse.Namespace):
     from locoman.model.robot_choice import load_chosen_robot
 
     return load_chosen_robot(
-        args.arm, args.robot, args.ee, args.wheels, args.lock,
+        args.arm or args.default_arm, args.robot, args.ee, args.wheels, args.lock,
         parse_package_dirs(args.package_dir),
     )  # fmt: skip
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from locoman.applications.command import chosen_arm
 from locoman.applications.options import (
     add_robot_options,
     add_run_options,
@@ -24,7 +25,7 @@ def settings_from_args(args: argparse.Namespace):
     from locoman.applications.push.sweep import settings_from_options
 
     return settings_from_options({
-        **run_values(args, RUN_OPTIONS), "surface": args.surface, "arm": args.arm,
+        **run_values(args, RUN_OPTIONS), "surface": args.surface, "arm": chosen_arm(args),
         "ee": args.ee, "controller": args.controller, "speed": args.speed,
         "duration": args.duration, "contact_force": args.contact_force,
         "fixed_base": args.fixed_base,
@@ -57,7 +58,8 @@ def cmd_push(args: argparse.Namespace) -> int:
     values.update(physics_metrics(result))
     for key in _SHOWN:
         print(f"{key:32s} {values[key]:.4g}")
-    print(f"results in {out}/ (metrics.json, timeseries.csv, figures, animation.html)")
+    html = ", animation.html" if args.html else ""
+    print(f"results in {out}/ (metrics.json, timeseries.csv, figures{html})")
     return report_flags(push_flags(values, settings.force.contact_force))
 
 
