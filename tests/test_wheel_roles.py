@@ -146,3 +146,8 @@ def test_a_further_wheel_across_the_axle_is_an_omni_wheel_even_when_locked(tmp_p
         with pytest.raises(JointError, match="wheels extra_wheel_0_joint on axles across the "
                            "driving wheels': omni wheels"):  # fmt: skip
             load_robot_urdf(path, WHEELS, lock=lock)
+
+
+def test_a_slide_named_as_a_wheel_is_refused_as_a_slide_first(tmp_path):
+    with pytest.raises(JointError, match="wheel joint 'torso_lift_joint' is prismatic"):
+        load_robot_urdf(write(tmp_path), ("torso_lift_joint", "wheel_left_joint"))

@@ -87,8 +87,15 @@ def check_named_wheels(model: pin.Model, wheels: Iterable[str], source: str) -> 
     data = _neutral(model)
     for name in wheels:
         jid = model.getJointId(name)
-        if model.joints[jid].nv != 1 or joint_motion(model, jid)[0] != "revolute":
-            continue  # the wheel checks say what it is
+        if model.joints[jid].nv != 1:
+            raise JointError(f"wheel joint '{name}' must have one degree of freedom")
+        kind = joint_motion(model, jid)[0]
+        if kind != "revolute":
+            raise JointError(
+                f"wheel joint '{name}' is {kind}; a driving wheel must be a revolute or "
+                "continuous joint",
+                parameter="wheels",
+            )
         if abs(_world_axis(model, data, jid)[2]) > VERTICAL:
             below = [model.names[j] for j in range(jid + 1, model.njoints)
                      if jid in model.supports[j] and _rolls(model, data, j)]  # fmt: skip
