@@ -137,13 +137,17 @@ REFUSALS = [
     ("pybullet", "cube.urdf", None, "it has no moving joint (one rigid body)", False),
     ("hello-robot-stretch4-urdf", "SE4.xacro", None,
      "could not be expanded (No such file or directory: ", False),
+    ("hello-robot-stretch4-urdf", "SE4_tools/eoa_wrist_dw4_tool_sg4/eoa_wrist_dw4_tool_sg4.urdf",
+     None, "holds an unexpanded xacro substitution: the file is a part of a xacro", False),
     ("airo-models", "mobile_platforms/kelo_robile/urdf/mobi.urdf", None,
      "it has no moving joint (one rigid body)", False),
     ("airo-models", "mobile_platforms/kelo_robile/urdf/wheel_brick.urdf", None,
      "its wheel joints pivot_link-left_hub_wheel_link, pivot_link-right_hub_wheel_link are fixed",
      False),
-    ("hello-robot-stretch-urdf", "RE1V0/stretch_description_RE1V0_tool_none.urdf",
+    ("hello-robot-stretch-urdf", "RE2V0/stretch_description_RE2V0_tool_none.urdf",
      _STRETCH_WHEELS, "cannot move the end effector in every direction", True),
+    ("hello-robot-stretch-urdf", "RE1V0/stretch_description_RE1V0_tool_stretch_gripper.urdf",
+     _STRETCH_WHEELS, "cannot tell the track", True),
 ]  # fmt: skip
 """Files that are refused, and the words of the reason that blocks them."""
 

@@ -109,6 +109,12 @@ class PackageResolver:
         :raises PackageError: naming the mesh, the package and how to tell locoman where it is.
         """
         fix = "install the meshes or point the package to the folder that has them"
+        if "$(" in filename:
+            raise PackageError(
+                f"'{self.urdf}': mesh '{filename}' of {where} holds an unexpanded xacro "
+                "substitution: the file is a part of a xacro description; give the xacro file "
+                "that includes it"
+            )
         if filename.startswith("package://"):
             name, _, rest = filename[len("package://") :].partition("/")
             if not name:
