@@ -31,7 +31,7 @@ def carry_summary(parts: CarryParts, result: WorldResult, distances=None) -> dic
     (``distances``: the run's :func:`clearance_series`, computed here if not given)."""
     s = parts.scenario
     values = carry_metrics(result, s.obj.weight, s.grip.limit)
-    values["max_joint_limit_violation_rad"] = joint_limit_violation(result, parts.robots)
+    values.update(joint_limit_violation(result, parts.robots))
     base = s.scenario
     if distances is None:
         distances = clearance_series(parts.robots, result, base.obstacles)
@@ -66,9 +66,10 @@ def write_carry_outputs(
     distances = clearance_series(parts.robots, result, s.scenario.obstacles)
     values = carry_summary(parts, result, distances)
     scene = PathScene(s.scenario.obstacles, closest_approach(parts.robots, result, distances))
+    limit = " + collision limit" if s.scenario.controller.kind == "qp" else ""
     title = (
         f"{s.scenario.trajectory}, {' + '.join(s.arms)}, {s.obj.mass:g} kg {s.obj.shape}, "
-        f"slave {s.slave}"
+        f"slave {s.slave}{limit}"
     )
 
     def fill(folder: Path) -> None:
