@@ -39,7 +39,8 @@ way a joint that moves faster than half its rated speed :math:`\dot q_{max,i}` i
 braked (speed monitoring, as hand guiding has it):
 :math:`-2\zeta\omega_w m_i\,\mathrm{sign}(\dot q_i)\max(0, |\dot q_i| - \dot q_{max,i}/2)`,
 so that a tug on a light wrist is taken up by the joints behind it before the wrist
-reaches its rated speed.  The torques are clipped to the motors' rated efforts.
+reaches its rated speed (a redundant arm's only: without redundancy the end point's speed
+alone sets the joints').  The torques are clipped to the motors' rated efforts.
 """
 
 from __future__ import annotations
@@ -110,7 +111,10 @@ class FreeModeArm:
         self._at: tuple | None = None
         self._theta = robot.neutral_coordinates()  # the platform level, as the controller has it
         speed = np.array(robot.model.velocityLimit, dtype=float)[robot.arm_v]
-        self.monitored_speed = np.where((speed > 0.0) & (speed < 1e300), 0.5 * speed, np.inf)
+        rated = (speed > 0.0) & (speed < 1e300) & self.redundant
+        # without redundancy the end point's speed alone sets the joints': a brake would
+        # only resist the operator's hand
+        self.monitored_speed = np.where(rated, 0.5 * speed, np.inf)
 
     def _arm_dynamics(self, arm_positions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Return (M^-1, J) of the arm at ``arm_positions``, the platform level; the last
