@@ -1,9 +1,11 @@
-r"""The pulling operator and the arm's joint damping on a Pinocchio plant, as generalized forces.
+r"""The pulling operator, the arm's joint damping and its stops on a Pinocchio plant, as
+generalized forces.
 
 .. math::
     \tau_{ext} = S^T J^T F - D\,(0, 0, \dot q_{arm}), \qquad
     F = K\,(p_h - p) + D_h\,(\dot p_h - \dot p)
 
+(plus the joint stops of :mod:`locoman.sim.plants.joint_stops`)
 with :math:`J` the guided frame's translational Jacobian (world-aligned) and the hand
 of :meth:`~locoman.sim.operator_spring.OperatorSpring.hand` moving within the period.
 The MuJoCo plant applies the same force at the same point, so the two plants differ
@@ -17,10 +19,11 @@ import pinocchio as pin
 
 from locoman.model.robot import MobileManipulator
 from locoman.sim.operator_spring import OperatorSpring
+from locoman.sim.plants.joint_stops import JointStops
 
 
 class PinocchioPull:
-    """Generalized forces of the operator's spring (and the arm's damping) at any state.
+    """Generalized forces of the operator's spring, the arm's damping and stops at any state.
 
     :param robot: the robot (its guided frame, coordinates, constraint basis).
     :param model: the plant's Pinocchio model (may differ from the robot's in its masses).
@@ -39,6 +42,7 @@ class PinocchioPull:
         self.data = model.createData()
         self.arm_damping = float(arm_damping)
         self.S = robot.constraints.null_space_basis(None)
+        self.stops = JointStops(robot, model)
         self.frame = robot.guided_frame_id
         self._hand: tuple[np.ndarray, np.ndarray] | None = None
         self.force = np.zeros(3)
@@ -53,6 +57,9 @@ class PinocchioPull:
         """Return the generalized force [N m] at ``s`` [s] into the period, state (theta, nu)."""
         out = np.zeros_like(nu)
         out[2:] = -self.arm_damping * nu[2:]
+        stops = self.stops(theta, nu)
+        if stops is not None:
+            out += stops
         if self._hand is None:
             return out
         q = self.robot.coordinates.to_configuration(theta)
