@@ -41,6 +41,8 @@ ROOTS = {
     "hello-robot-stretch-urdf": lambda: _folder("stretch_urdf"),
     "pybullet": lambda: _folder("pybullet_data"),
     "mani-skill": lambda: _folder("mani_skill", "assets", "robots"),
+    "hello-robot-stretch4-urdf": lambda: _folder("stretch4_urdf"),
+    "airo-models": lambda: _folder("airo_models"),
 }
 """Where each package keeps its robot files (None: not installed)."""
 
@@ -55,10 +57,10 @@ CHECKS = [
      ("wheel_right_joint", "wheel_left_joint"), 0.0985, 0.4044, 8, True),
     ("dexmate-urdf", "humanoid/vega_1/vega_1.urdf", ("R_wheel_j2", "L_wheel_j2"),
      0.0874, 0.4499, 10, True),
+    ("dexmate-urdf", "humanoid/vega_1p/vega_1p_collision_spheres.collision.urdf",
+     ("R_wheel_j2", "L_wheel_j2"), 0.0865, 0.4499, 10, True),
     ("hello-robot-stretch-urdf", _STRETCH, _STRETCH_WHEELS, 0.0508, 0.3153, 8, True),
     ("mani-skill", "fetch/fetch.urdf", ("r_wheel_joint", "l_wheel_joint"),
-     0.0603, 0.3748, 8, True),
-    ("mani-skill", "fetch/fetch_torso_up.urdf", ("r_wheel_joint", "l_wheel_joint"),
      0.0603, 0.3748, 8, True),
 ]  # fmt: skip
 """Files that check, with their wheels, and the numbers their makers publish."""
@@ -106,6 +108,9 @@ REFUSALS = [
     ("rtb-data", "qut_frankie_description/robots/frankie_arm.xacro", None, "has no <link>", False),
     ("mani-skill", "fetch/fetch.urdf", None, "its wheel joints r_wheel_joint, l_wheel_joint are "
      "fixed joints with an <axis>", False),
+    ("mani-skill", "fetch/fetch_torso_up.urdf", None, "arms or hands, no wheeled base", False),
+    ("dexmate-urdf", "humanoid/vega_1u/vega_1u.urdf", None, "arms or hands, no wheeled base",
+     False),
     ("rtb-data", "clearpath_ridgeback_description/urdf/ridgeback.urdf.xacro", None,
      "its base moves on virtual_joint1, virtual_joint2, virtual_joint3", False),
     ("rtb-data", "clearpath_ridgeback_description/urdf/ridgeback.urdf.xacro",
@@ -130,6 +135,13 @@ REFUSALS = [
      "hangs on 1 joint (motor_back_rightL_joint): a leg, an arm or a swinging suspension", False),
     ("pybullet", "cartpole.urdf", None, "only one joint, 'cart_to_pole'", False),
     ("pybullet", "cube.urdf", None, "it has no moving joint (one rigid body)", False),
+    ("hello-robot-stretch4-urdf", "SE4.xacro", None,
+     "could not be expanded (No such file or directory: ", False),
+    ("airo-models", "mobile_platforms/kelo_robile/urdf/mobi.urdf", None,
+     "it has no moving joint (one rigid body)", False),
+    ("airo-models", "mobile_platforms/kelo_robile/urdf/wheel_brick.urdf", None,
+     "its wheel joints pivot_link-left_hub_wheel_link, pivot_link-right_hub_wheel_link are fixed",
+     False),
     ("hello-robot-stretch-urdf", "RE1V0/stretch_description_RE1V0_tool_none.urdf",
      _STRETCH_WHEELS, "cannot move the end effector in every direction", True),
 ]  # fmt: skip
@@ -148,6 +160,21 @@ def _check(capsys, path: Path, wheels) -> tuple[int, str, str]:
     code = main(argv)
     out, err = capsys.readouterr()
     return code, out, err
+
+
+def test_stretch_4_with_its_arguments_is_named_an_omni_wheel_base(capsys):
+    # SE4.xacro expands with its batch, tool and package path; its three wheels sit 120
+    # degrees apart, so any two named leave the third across their axle
+    path = _path("hello-robot-stretch4-urdf", "SE4.xacro")
+    given = [f"--xacro-arg={a}" for a in ("batch:=francis", "tool:=eoa_wrist_dw4_tool_sg4",
+                                           f"pkg_path:={path.parent}")]  # fmt: skip
+    code = main(["check-urdf", str(path), *given])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and "are wheel_0_joint, wheel_1_joint, wheel_2_joint" in err[-1], err
+    code = main(["check-urdf", str(path), *given, "--wheels", "wheel_0_joint", "wheel_1_joint"])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(err) == 1, err
+    assert "wheels wheel_2_joint on axles across the driving wheels': omni wheels" in err[0]
 
 
 def _cases(rows, slow_index: int):
@@ -177,3 +204,36 @@ def test_a_file_that_checks_measures_its_wheels_as_published(
     assert r == pytest.approx(radius, rel=0.01)
     assert two_b == pytest.approx(track, rel=0.005)
     assert f"arm joints ({arm})" in out
+
+
+RUNS = [
+    # package, file, wheels, controller, exit status, words of a refusal
+    ("example-robot-data", "tiago_description/robots/tiago.urdf",
+     ("wheel_right_joint", "wheel_left_joint"), "paper", 0, ""),
+    ("dexmate-urdf", "humanoid/vega_1p/vega_1p_gripper.urdf", ("R_wheel_j2", "L_wheel_j2"),
+     "qp", 0, ""),
+    ("hello-robot-stretch-urdf", _STRETCH, _STRETCH_WHEELS, "qp", 0, ""),
+    ("hello-robot-stretch-urdf", _STRETCH, _STRETCH_WHEELS, "paper", 2,
+     "m from the wheel axle line"),
+    ("mani-skill", "fetch/fetch.urdf", ("r_wheel_joint", "l_wheel_joint"), "paper", 0, ""),
+]  # fmt: skip
+"""Files that check, run briefly: a run, or the paper law's one-line refusal."""
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(("package", "name", "wheels", "controller", "status", "words"), RUNS,
+                         ids=[f"{Path(r[1]).stem}-{r[3]}" for r in RUNS])  # fmt: skip
+def test_a_file_that_checks_runs_or_is_refused_in_one_line(
+    capsys, tmp_path, package, name, wheels, controller, status, words
+):
+    path = _path(package, name)
+    code = main(["simulate", "--robot", str(path), "--wheels", *wheels, "--controller", controller,
+                 "--duration", "0.2", "--out", str(tmp_path / "out")])  # fmt: skip
+    err = capsys.readouterr().err
+    assert code == status, err
+    if status == 2:
+        lines = err.strip().splitlines()
+        assert len(lines) == 1 and words in lines[0], err
+        assert not (tmp_path / "out").exists()
+    else:
+        assert (tmp_path / "out" / "metrics.json").is_file()
