@@ -57,8 +57,6 @@ class QpController:
     :param told_target: the QP is told the hand's target (the operator's input device);
         False for an operator who holds the robot's hand, which has no device: the
         ``end_effector`` task is off (see the module docstring).
-    :param partners: other robots in the world, moving obstacles whose geometry is placed
-        where they were last updated (:class:`~locoman.model.partner_geometry.PartnerGeometry`).
     :param turn_with_path: the ``yaw_damping`` task turns the platform with the direction
         of the hand's path (:func:`path_heading`) instead of only damping its turns: for a
         robot whose P_r task is off because P_r lies near the wheel axle.
@@ -74,7 +72,6 @@ class QpController:
         link_faults: MeasurementFaults | None = None,
         obstacles: Sequence[Obstacle] = (),
         told_target: bool = True,
-        partners: Sequence = (),
         turn_with_path: bool = False,
     ) -> None:
         qp = settings.qp
@@ -83,7 +80,7 @@ class QpController:
             qp = replace(qp, weights=replace(qp.weights, end_effector=0.0))
         check_start(robot, reference, qp, period)
         self.robot = robot
-        self.qp = build_controller(robot, reference, qp, period, obstacles, partners)
+        self.qp = build_controller(robot, reference, qp, period, obstacles)
         self._collision = self.qp.limits.get("collision")
         self.estimator = HandEstimator(robot, estimator, period, link_faults)
         self.odometry = make_odometry(estimator.odometry, robot.constraints)

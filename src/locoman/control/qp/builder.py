@@ -44,7 +44,6 @@ def build_controller(
     settings: QpSettings,
     period: float = 0.01,
     obstacles: Sequence[Obstacle] = (),
-    partners: Sequence = (),
 ) -> WholeBodyQp:
     """Return the controller with the tasks platform, end_effector, manipulability, posture,
     yaw_damping (each weighted by ``settings.weights``, by name).
@@ -52,8 +51,7 @@ def build_controller(
     Limits: ``torque`` (every actuator), ``position`` and ``velocity`` (arm joints,
     from the model), ``wheel_speed`` if ``settings.wheel_speed_limit`` is set, and
     ``hold`` (nu_dot_arm = 0) if ``settings.hold_arm``, ``collision`` (robot-obstacle and,
-    with ``settings.collision.self_collision``, self pairs) if there are ``obstacles`` or
-    ``partners`` (other robots, :class:`~locoman.model.partner_geometry.PartnerGeometry`).
+    with ``settings.collision.self_collision``, self pairs) if there are ``obstacles``.
     ``period`` [s] is the control period, the step of the limits' look-ahead.
     """
     state = WholeBodyState(robot, reference.position_platform)
@@ -111,9 +109,12 @@ def build_controller(
         )
     if settings.hold_arm:
         limits.append(JointHold(state, robot.arm_v))
-    if obstacles or partners:
-        collisions = collision_model(robot, reference, settings, obstacles, partners)
-        limits.append(CollisionLimit(state, collisions, settings.collision))
+    if obstacles:
+        limits.append(
+            CollisionLimit(
+                state, collision_model(robot, reference, settings, obstacles), settings.collision
+            )
+        )
     solver = make_solver(settings.solver, settings.native)
     fallback = SafeStop(state, effort, settings.fallback_rate)
     return WholeBodyQp(state, tasks, limits, solver, fallback, settings.regularization)
