@@ -88,3 +88,13 @@ def test_the_cli_refuses_a_robot_axis_in_one_line_before_any_run(tmp_path, capsy
     assert err[-1].startswith("locoman: error: sweep spec ") and f"robot = '{arm}'" in err[-1]
     assert "has no driving wheels: it has no moving joint" in err[-1]
     assert not (tmp_path / "out" / "runs.parquet").exists()
+
+
+def test_a_robot_refusal_in_a_sweep_speaks_of_the_spec_s_keys(tmp_path, capsys):
+    from locoman.cli import main
+
+    spec = tmp_path / "robots.toml"
+    spec.write_text(f'[base]\nduration = 0.2\n[grid]\nrobot = ["{write(tmp_path)}"]\n')
+    code = main(["sweep", str(spec), "--out", str(tmp_path / "out"), "--workers", "1"])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and 'needs its driving wheels: wheels = ["RIGHT", "LEFT"]' in err[-1], err

@@ -178,6 +178,16 @@ _OPTIONS = (
 )
 """How the library's parameter names read as this command's options."""
 
+_SPEC_KEYS = (
+    ("wheels=(RIGHT, LEFT)", 'wheels = ["RIGHT", "LEFT"]'),
+    ("wheel_radius=R", "wheel_radius = R"),
+    ("track=T", "track = T"),
+    ("xacro_args={'NAME': 'VALUE'}", 'xacro_arg = ["NAME:=VALUE"]'),
+    ("ee=FRAME", "ee = FRAME"),
+    ("arm=PATH", "arm = PATH"),
+)
+"""How the library's parameter names read as a sweep SPEC's keys (a robot's, in a run)."""
+
 
 _FLAGGED = ("simulate", "reproduce")
 """The commands whose run options are flags (a sweep SPEC's keys keep their names)."""
@@ -207,7 +217,9 @@ def _message(exc: LocomanError, command: str | None = None) -> str:
         return _unsupported(exc)
     # the library names run options in backquotes; a SPEC's keys keep their names
     message = re.sub(r"`(\w+)`", _flag if flagged else (lambda m: m.group(1)), message)
-    for library, option in _OPTIONS:
+    if command == "sweep":
+        message = re.sub(r"package_dirs\['([^']*)'\] = DIR", r'package_dir = ["\1=DIR"]', message)
+    for library, option in (*(_SPEC_KEYS if command == "sweep" else ()), *_OPTIONS):
         message = message.replace(library, option)
     if command in _FLAGGED and exc.parameter in BY_NAME:
         name = exc.parameter
