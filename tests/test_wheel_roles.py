@@ -151,3 +151,15 @@ def test_a_further_wheel_across_the_axle_is_an_omni_wheel_even_when_locked(tmp_p
 def test_a_slide_named_as_a_wheel_is_refused_as_a_slide_first(tmp_path):
     with pytest.raises(JointError, match="wheel joint 'torso_lift_joint' is prismatic"):
         load_robot_urdf(write(tmp_path), ("torso_lift_joint", "wheel_left_joint"))
+
+
+def test_a_body_that_swings_about_a_named_wheel_joint_is_a_leg_not_a_wheel(tmp_path):
+    # Minitaur's legs on their motors: the body reaches out to one side of the axis
+    path = _edited(
+        tmp_path,
+        '<collision><origin xyz="0 0 -0.01"/><geometry><cylinder radius="0.1"',
+        '<collision><origin xyz="0.25 0 -0.01"/><geometry><cylinder radius="0.1"',
+    )
+    with pytest.raises(JointError, match="'wheel_right_joint' .* lies off its axis .*it swings "
+                       "like a leg or an arm, it does not roll"):  # fmt: skip
+        load_robot_urdf(path, WHEELS)

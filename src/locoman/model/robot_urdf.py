@@ -239,7 +239,7 @@ def load_robot_urdf(
     _check_joint_names(model, lock, "joint to lock", path, fixed)
     if set(lock) & set(wheels):
         raise JointError(f"the driving wheels {', '.join(wheels)} cannot be locked")
-    check_named_wheels(model, wheels, f"'{path}'")
+    check_named_wheels(model, wheels, f"'{path}'", (models.collision, models.visual))
     geometries = (models.collision, models.visual)
     _refuse_other_bases(model, wheels, lock, path, notes, geometries, frictionless)
     if ee is None:

@@ -77,10 +77,47 @@ def _mounts(model: pin.Model, jid: int) -> list[int]:
     return [a for a in model.supports[jid][:-1] if a > 1]
 
 
-def check_named_wheels(model: pin.Model, wheels: Iterable[str], source: str) -> None:
+OFF_AXLE = 0.3
+"""A body whose geometry's middle lies off the joint axis by more than this fraction of
+its reach from the axis swings about the joint (a leg, a flap); a wheel is centred on it."""
+
+
+def _corners(obj: pin.GeometryObject) -> np.ndarray:
+    """Return the corners of ``obj``'s bounding box in its joint's frame."""
+    shape = obj.geometry
+    shape.computeLocalAABB()
+    box = shape.aabb_local
+    corners = np.array([[x, y, z] for x in (box.min_[0], box.max_[0])
+                        for y in (box.min_[1], box.max_[1])
+                        for z in (box.min_[2], box.max_[2])])  # fmt: skip
+    return corners @ obj.placement.rotation.T + obj.placement.translation
+
+
+def _swings(model: pin.Model, geometries, jid: int) -> float | None:
+    """Return how far the middle of what joint ``jid`` moves lies off its axis, as a
+    fraction of its reach from the axis: the least over the geometry models (collision,
+    visual) that give it a shape (None: none does)."""
+    axis = joint_motion(model, jid)[1]
+    found = []
+    for geometry in geometries:
+        shapes = [_corners(o) for o in geometry.geometryObjects if o.parentJoint == jid]
+        if not shapes:
+            continue
+        points = np.vstack(shapes)
+        across = points - np.outer(points @ axis, axis)
+        middle = 0.5 * (across.min(axis=0) + across.max(axis=0))
+        reach = float(np.max(np.linalg.norm(across, axis=1)))
+        found.append(float(np.linalg.norm(middle)) / reach if reach > 0.0 else 0.0)
+    return min(found) if found else None
+
+
+def check_named_wheels(
+    model: pin.Model, wheels: Iterable[str], source: str, geometries: tuple = ()
+) -> None:
     """Refuse named wheels that are not wheels of a differential drive, in words that
-    name what they are: a steering joint (naming the wheel it steers), or a wheel at the
-    end of a leg or a suspension (naming the joints it hangs on).
+    name what they are: a steering joint (naming the wheel it steers), a wheel at the
+    end of a leg or a suspension (naming the joints it hangs on), a body that swings
+    about the joint instead of rolling on it (``geometries``: collision, visual).
 
     :raises JointError: the first named joint that is not a platform's driving wheel.
     """
@@ -103,6 +140,14 @@ def check_named_wheels(model: pin.Model, wheels: Iterable[str], source: str) -> 
             raise JointError(
                 f"wheel joint '{name}' of {source} turns about the vertical: it is a steering "
                 f"joint, not a wheel{steers}; name the joints the wheels roll on",
+                parameter="wheels",
+            )
+        off = _swings(model, geometries, jid)
+        if off is not None and off > OFF_AXLE:
+            raise JointError(
+                f"wheel joint '{name}' of {source} turns a body that lies off its axis (its "
+                f"middle {off:.0%} of its reach from it): it swings like a leg or an arm, it "
+                "does not roll; name the joints of the two driving wheels",
                 parameter="wheels",
             )
         mounts = _mounts(model, jid)
