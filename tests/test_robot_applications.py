@@ -108,7 +108,7 @@ PUMA = str(urdf_path("puma.urdf"))
     [
         (["push", "--surface", "away", "--robot", PUMA], "has no driving wheels"),
         (["carry", "--robot", PUMA, "--wheels", "puma_joint_2", "puma_joint_3"],
-         "hangs on 2 joints"),
+         "it does not roll"),
         (["carry", "--robot", "tiago", "--arms", "puma,planar2"], "--arms (mounted on the"),
         (["carry", "--robot", "tiago", "--arm", "puma"], "either --arm"),
         (["push", "--surface", "away", "--robot", "tiago", "--arm", "puma"], "either --arm"),
