@@ -75,7 +75,7 @@ def test_tiago_keeps_its_push_on_the_plate():
 @pytest.mark.parametrize("controller", ["paper", "qp"])
 def test_tiago_pushes_for_10_s_with_its_wrist_roll_locked(controller):
     values, flags = _push(controller, 10.0, ("arm_7_joint",))
-    assert flags == [], flags  # measured: 0.14 / 0.27 N force error, contact 100 %
+    assert flags == [], flags  # measured: 0.135 / 0.270 N force error, contact 100 %
 
 
 @pytest.mark.slow
