@@ -113,5 +113,6 @@ def cmd_carry(args: argparse.Namespace) -> int:
     for key in _KEYS:
         value = values[key]
         print(f"{key:34s} {value:.4g}" if isinstance(value, float) else f"{key:34s} {value}")
-    print(f"results in {out}/ (metrics.json, timeseries.csv, carry_*.png, carry.html)")
+    html = ", carry.html" if args.html else ""
+    print(f"results in {out}/ (metrics.json, timeseries.csv, carry_*.png{html})")
     return report_flags(values["flags"])
