@@ -3,10 +3,12 @@
 A differential drive rolls on two wheels fixed to the platform, each turning without
 end about one horizontal axle.  Published descriptions name many other joints
 ``wheel``: the steering joint above a steered wheel (Dexmate Vega's ``R_wheel_j1``),
-the wheel at the end of a leg (Centauro's ``j_wheel_1``, below five leg joints).  These
-functions say so first, before any later check gives a reason that is not the one that
-blocks (a steering joint taken for a wheel makes the real wheel below it look like a
-roller).  :func:`describe_without_wheels` says what a description offers when no
+the wheel at the end of a leg (Centauro's ``j_wheel_1``, below five leg joints), a
+caster's wheel on its swivel (PR2), a leg swinging on its motor (Minitaur); and some
+bases roll on omni wheels that their files model as plain wheels (frictionless for the
+simulator, TIAGo Pro; on axles across the others, Stretch 4).  These functions say so
+first, before any later check gives a reason that is not the one that blocks (a
+steering joint taken for a wheel makes the real wheel below it look like a roller).  :func:`describe_without_wheels` says what a description offers when no
 wheels were named: the joints that could be wheels, or why it has none (an arm, legs).
 """
 
