@@ -8,8 +8,9 @@ caster's wheel on its swivel (PR2), a leg swinging on its motor (Minitaur); and 
 bases roll on omni wheels that their files model as plain wheels (frictionless for the
 simulator, TIAGo Pro; on axles across the others, Stretch 4).  These functions say so
 first, before any later check gives a reason that is not the one that blocks (a
-steering joint taken for a wheel makes the real wheel below it look like a roller).  :func:`describe_without_wheels` says what a description offers when no
-wheels were named: the joints that could be wheels, or why it has none (an arm, legs).
+steering joint taken for a wheel makes the real wheel below it look like a roller).
+:func:`describe_without_wheels` says what a description offers when no wheels were
+named: the joints that could be wheels, or why it has none (an arm, legs).
 """
 
 from __future__ import annotations
