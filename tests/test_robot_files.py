@@ -125,7 +125,8 @@ REFUSALS = [
      "is not a valid URDF model (Unable to parse component [$(optenv]", False),
     ("pybullet", "kuka_iiwa/model.urdf", None, "1 chain from the root link", False),
     ("pybullet", "aliengo/aliengo.urdf", None, "hanging down: legs", False),
-    ("pybullet", "quadruped/minitaur.urdf", None, "has no driving wheels", False),
+    ("pybullet", "quadruped/minitaur.urdf", None, "8 chains from the root link: limbs (legs, arms "
+     "or fingers), no wheeled base", False),
     ("pybullet", "mini_cheetah/mini_cheetah.urdf", None, "knee_fl_j, thigh_fr_to_knee_fr", False),
     ("pybullet", "pendulum5.urdf", None, "joint4, hang on legs, arms or suspensions", False),
     ("pybullet", "r2d2.urdf", None, "are left_back_wheel_joint, left_front_wheel_joint", False),

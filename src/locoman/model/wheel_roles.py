@@ -215,7 +215,14 @@ def _limbs(model: pin.Model, data: pin.Data) -> str:
     chains = f"{len(tops)} chain{'s' if len(tops) != 1 else ''} from the root link"
     if down >= 2:
         return f"{chains}, {down} of them hanging down: legs"
-    return f"{chains}: {'arms or hands, no wheeled base' if longest >= 2 else 'single joints'}"
+    if longest < 2:
+        return f"{chains}: single joints"
+    limbs = "limbs (legs, arms or fingers)" if len(tops) >= 4 else "arms or hands"
+    return f"{chains}: {limbs}, no wheeled base"
+
+
+def _count(n: int) -> str:
+    return f"{n} joint{'s' if n != 1 else ''}"
 
 
 def _carries_joints(model: pin.Model, data: pin.Data, jid: int) -> bool:
@@ -261,7 +268,7 @@ def describe_without_wheels(model: pin.Model, source: str, fixed: Iterable[str] 
         what = (
             f"its end joints that turn without end about a horizontal axis, "
             f"{', '.join(model.names[j] for j in wheels)}, hang on legs, arms or suspensions "
-            f"('{model.names[wheels[0]]}' on {len(_mounts(model, wheels[0]))} joints)"
+            f"('{model.names[wheels[0]]}' on {_count(len(_mounts(model, wheels[0])))})"
         )
     elif not moving:
         what = "it has no moving joint (one rigid body)"
