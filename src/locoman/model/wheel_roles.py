@@ -3,11 +3,14 @@
 A differential drive rolls on two wheels fixed to the platform, each turning without
 end about one horizontal axle.  Published descriptions name many other joints
 ``wheel``: the steering joint above a steered wheel (Dexmate Vega's ``R_wheel_j1``),
-the wheel at the end of a leg (Centauro's ``j_wheel_1``, below five leg joints).  These
-functions say so first, before any later check gives a reason that is not the one that
-blocks (a steering joint taken for a wheel makes the real wheel below it look like a
-roller).  :func:`describe_without_wheels` says what a description offers when no
-wheels were named: the joints that could be wheels, or why it has none (an arm, legs).
+the wheel at the end of a leg (Centauro's ``j_wheel_1``, below five leg joints), a
+caster's wheel on its swivel (PR2), a leg swinging on its motor (Minitaur); and some
+bases roll on omni wheels that their files model as plain wheels (frictionless for the
+simulator, TIAGo Pro; on axles across the others, Stretch 4).  These functions say so
+first, before any later check gives a reason that is not the one that blocks (a
+steering joint taken for a wheel makes the real wheel below it look like a roller).
+:func:`describe_without_wheels` says what a description offers when no wheels were
+named: the joints that could be wheels, or why it has none (an arm, legs).
 """
 
 from __future__ import annotations
@@ -212,7 +215,14 @@ def _limbs(model: pin.Model, data: pin.Data) -> str:
     chains = f"{len(tops)} chain{'s' if len(tops) != 1 else ''} from the root link"
     if down >= 2:
         return f"{chains}, {down} of them hanging down: legs"
-    return f"{chains}: {'arms or hands, no wheeled base' if longest >= 2 else 'single joints'}"
+    if longest < 2:
+        return f"{chains}: single joints"
+    limbs = "limbs (legs, arms or fingers)" if len(tops) >= 4 else "arms or hands"
+    return f"{chains}: {limbs}, no wheeled base"
+
+
+def _count(n: int) -> str:
+    return f"{n} joint{'s' if n != 1 else ''}"
 
 
 def _carries_joints(model: pin.Model, data: pin.Data, jid: int) -> bool:
@@ -258,7 +268,7 @@ def describe_without_wheels(model: pin.Model, source: str, fixed: Iterable[str] 
         what = (
             f"its end joints that turn without end about a horizontal axis, "
             f"{', '.join(model.names[j] for j in wheels)}, hang on legs, arms or suspensions "
-            f"('{model.names[wheels[0]]}' on {len(_mounts(model, wheels[0]))} joints)"
+            f"('{model.names[wheels[0]]}' on {_count(len(_mounts(model, wheels[0])))})"
         )
     elif not moving:
         what = "it has no moving joint (one rigid body)"
