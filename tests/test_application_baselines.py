@@ -1,5 +1,7 @@
 """The push and carry commands keep the metrics they wrote before their runs were rebuilt on the
-one loop (``tests/fixtures/baseline``): every number to 1e-9, short runs of each."""
+one loop (``tests/fixtures/baseline``; re-recorded once since, for two physics changes of the
+MuJoCo plant, with the metrics under their current names): every number to 1e-9, short runs of
+each."""
 
 from __future__ import annotations
 
@@ -22,8 +24,6 @@ RUNS = {
         "carry", "--path", "curve", "--slave", "fixed_velocity", "--duration", "4",
     ],
 }  # fmt: skip
-RENAMED = {"max_tracking_error_m": "push_tracking_error_max_m"}
-"""Old key -> new key, where a metric was given a name of its own."""
 
 
 @pytest.mark.parametrize("name", list(RUNS))
@@ -35,5 +35,5 @@ def test_the_application_keeps_its_baseline_metrics(name, tmp_path):
     for key, value in old.items():
         if key.endswith("wall_time_s"):
             continue
-        got = new[RENAMED.get(key, key)]
+        got = new[key]
         assert abs(got - value) <= 1e-9, f"{name}: {key} {got!r} != {value!r}"
