@@ -23,7 +23,8 @@ from locoman.applications.carry.world import CarriedObject, CarryWorld, Grip
 from locoman.control.qp.limits.collision_limit import CollisionLimit
 from locoman.control.qp.settings import CollisionSettings
 from locoman.control.qp.state import WholeBodyState
-from locoman.model.collision import PARTNER, CollisionModel
+from locoman.model.collision import OBSTACLE, PARTNER, CollisionModel
+from locoman.model.obstacles import Obstacle
 from locoman.model.partner_geometry import PartnerGeometry
 from locoman.model.reference import reference_point
 from locoman.model.robot import load_robot
@@ -72,6 +73,36 @@ def test_partner_base_distance_is_the_closed_form(robots, gap):
     d = HALF + HALF * math.sqrt(2.0) + gap
     thetas[1] = _theta(robots[1], d, 0.0, math.pi / 4)
     assert_close(_base_distance(robots, thetas), gap, 1e-9, "corner")
+
+
+def test_the_bounded_search_finds_the_minimum_of_every_pair(robots, rng):
+    """PairClearance measures pairs in the order of their lower bounds and skips the rest:
+    its minimum and witness points equal those of every pair measured (Coal on all pairs),
+    at random poses from far apart to overlapping, with an obstacle in the world."""
+    pillar = Obstacle("cylinder", (0.6, 0.0, 0.5), (0.1, 1.0))
+    clearance = PairClearance(robots, (pillar,))
+    for _ in range(25):
+        thetas = [
+            _theta(r, *rng.uniform([-0.4, -0.6, -np.pi], [0.4, 0.6, np.pi]) + (i * 1.2, 0, 0),
+                   rng.uniform(-1.0, 1.0, len(r.arm_v)))
+            for i, r in enumerate(robots)
+        ]  # fmt: skip
+        found = clearance.distances(thetas)
+        points = clearance.closest_points(thetas)
+        every = {PARTNER: [], OBSTACLE: []}
+        for model, robot, theta in zip(clearance.models, robots, thetas, strict=True):
+            data = robot.model.createData()
+            pin.forwardKinematics(robot.model, data, robot.coordinates.to_configuration(theta))
+            model.place(data)
+            pin.computeDistances(model.geometry, model.data)
+            for pair in model.pairs:
+                result = model.data.distanceResults[pair.index]
+                every[pair.kind].append((result.min_distance, result, model is clearance.models[0]))
+        partner = min(every[PARTNER], key=lambda item: item[0])
+        assert found[0] == partner[0]
+        assert found[1] == min(item[0] for item in every[OBSTACLE])
+        assert_close(points[0], np.array(partner[1].getNearestPoint1()), 1e-12, "on the master")
+        assert_close(points[1], np.array(partner[1].getNearestPoint2()), 1e-12, "on the slave")
 
 
 def test_partner_point_velocity_is_the_finite_difference(robots):

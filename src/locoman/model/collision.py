@@ -223,6 +223,12 @@ class CollisionModel:
     def candidates(self, influence: float | np.ndarray) -> np.ndarray:
         """Return the positions in :attr:`pairs` that may come within ``influence`` [m]
         (one for all, or one per pair) after :meth:`place`: the others are surely farther.
+        """
+        return np.flatnonzero(self.lower_bounds() < influence)
+
+    def lower_bounds(self) -> np.ndarray:
+        """Return, for each pair in :attr:`pairs` (same order), a distance [m] its geometries
+        are surely not closer than, after :meth:`place`.
 
         The bound is the distance from each robot geometry's bounding sphere to the
         obstacle (closed form, :class:`~locoman.model.obstacle_bounds.ObstacleBounds`), or
@@ -243,7 +249,7 @@ class CollisionModel:
                                self._partner_geometries])  # fmt: skip
             between = centers[self._partner_first] - theirs[self._partner_second]
             gaps.append(np.sqrt(np.einsum("ij,ij->i", between, between)) - self._partner_reach)
-        return np.flatnonzero(np.concatenate(gaps) < influence)
+        return np.concatenate(gaps)
 
     def distance(self, position: int) -> coal.DistanceResult:
         """Return Coal's result for the pair at ``position`` in :attr:`pairs` (after place)."""

@@ -37,31 +37,40 @@ class PairClearance:
             CollisionModel(robots[1], obstacles, self_collision=False),
         )
         self._data = [r.model.createData() for r in robots]
+        self._closest = 0  # the robots' closest pair at the last distances()
 
     def distances(self, thetas: Sequence[np.ndarray], t: float = 0.0) -> tuple[float, float]:
         """Return the smallest (robot-robot, robot-obstacle) distance [m] for the master's and
-        the slave's coordinates ``thetas`` at time ``t`` [s] (inf: no obstacles)."""
+        the slave's coordinates ``thetas`` at time ``t`` [s] (inf: no obstacles).
+
+        Pairs are measured in the order of their closed-form lower bounds
+        (:meth:`~locoman.model.collision.CollisionModel.lower_bounds`), and a pair whose bound
+        is no smaller than the closest distance of its kind found so far is not measured: the
+        minimum is exact, and two robots with meshes cost a few Coal calls, not every pair.
+        """
         robots = self.robots
         self.partner.update_coordinates(thetas[1], np.zeros(robots[1].model.nv))
         best = {PARTNER: np.inf, OBSTACLE: np.inf}
         for robot, data, model, theta in zip(robots, self._data, self.models, thetas, strict=True):
             pin.forwardKinematics(robot.model, data, robot.coordinates.to_configuration(theta))
             model.place(data, t)
-            pin.computeDistances(model.geometry, model.data)
-            results = model.data.distanceResults
-            for pair in model.pairs:
-                best[pair.kind] = min(best[pair.kind], results[pair.index].min_distance)
+            bounds = model.lower_bounds()
+            for position in np.argsort(bounds, kind="stable"):
+                kind = model.pairs[position].kind
+                if bounds[position] >= best[kind]:
+                    continue
+                distance = model.distance(position).min_distance
+                if distance < best[kind]:
+                    best[kind] = distance
+                    if kind == PARTNER:
+                        self._closest = position
         return best[PARTNER], best[OBSTACLE]
 
     def closest_points(self, thetas: Sequence[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
         """Return the witness points [m] (on the master, on the slave) of the two robots'
-        closest pair at ``thetas`` (after the distances there)."""
+        closest pair at ``thetas``."""
         self.distances(thetas)
-        model = self.models[0]
-        results = model.data.distanceResults
-        pair = min((p for p in model.pairs if p.kind == PARTNER),
-                   key=lambda p: results[p.index].min_distance)  # fmt: skip
-        result = results[pair.index]
+        result = self.models[0].distance(self._closest)
         return np.array(result.getNearestPoint1()), np.array(result.getNearestPoint2())
 
 
