@@ -10,6 +10,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 from conftest import assert_close, cached_robot
+from test_cli import assert_one_line_error
 
 from locoman.applications.push.force_controller import ForceController, ForceSettings
 from locoman.applications.push.report import push_flags, push_metrics
@@ -233,11 +234,7 @@ def test_cli_refuses_bad_push_input_before_any_work(capsys, tmp_path, argv, need
         code = main(["push", *argv, "--out", str(out)])
     except SystemExit as exit_:  # argparse's own refusals exit from the parser
         code = exit_.code
-    err = capsys.readouterr().err
-    assert code == 2
-    lines = err.strip().splitlines()
-    assert len(lines) == 1 and lines[0].startswith("locoman: error:"), err
-    assert needle in lines[0] and "Traceback" not in err
+    assert_one_line_error(code, capsys.readouterr().err, needle)
     assert not out.exists()
 
 

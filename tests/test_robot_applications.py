@@ -15,6 +15,7 @@ import json
 import numpy as np
 import pinocchio as pin
 import pytest
+from test_cli import assert_one_line_error
 
 from locoman.applications.push.force_controller import ForceController, ForceSettings
 from locoman.applications.push.report import push_flags, push_metrics
@@ -131,11 +132,7 @@ def test_hostile_robot_options_are_refused_before_any_work(capsys, tmp_path, arg
         code = main([*argv, "--out", str(out)])
     except SystemExit as exit_:  # argparse's own refusals exit from the parser
         code = exit_.code
-    err = capsys.readouterr().err
-    assert code == 2
-    lines = err.strip().splitlines()
-    assert len(lines) == 1 and lines[0].startswith("locoman: error:"), err
-    assert needle in lines[0] and "Traceback" not in err
+    assert_one_line_error(code, capsys.readouterr().err, needle)
     assert not out.exists()
 
 

@@ -24,7 +24,7 @@ import pinocchio as pin
 from locoman.errors import JointError
 
 from .joints import joint_motion
-from .wheels import MIN_WHEEL_RANGE
+from .wheels import MIN_WHEEL_RANGE, box_corners
 
 VERTICAL = np.cos(np.radians(10.0))
 """A joint axis within 10 degrees of the vertical turns about the vertical (steers)."""
@@ -87,13 +87,7 @@ its reach from the axis swings about the joint (a leg, a flap); a wheel is centr
 
 def _corners(obj: pin.GeometryObject) -> np.ndarray:
     """Return the corners of ``obj``'s bounding box in its joint's frame."""
-    shape = obj.geometry
-    shape.computeLocalAABB()
-    box = shape.aabb_local
-    corners = np.array([[x, y, z] for x in (box.min_[0], box.max_[0])
-                        for y in (box.min_[1], box.max_[1])
-                        for z in (box.min_[2], box.max_[2])])  # fmt: skip
-    return corners @ obj.placement.rotation.T + obj.placement.translation
+    return box_corners(obj.geometry) @ obj.placement.rotation.T + obj.placement.translation
 
 
 def _swings(model: pin.Model, geometries, jid: int) -> float | None:

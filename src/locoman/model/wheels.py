@@ -359,6 +359,15 @@ def _vertical(model: pin.Model, data: pin.Data, jid: int) -> bool:
     return abs(axis[2]) > np.cos(np.radians(10.0))
 
 
+def box_corners(shape) -> np.ndarray:
+    """Return the (8, 3) corners [m] of a Coal shape's bounding box, in the shape's frame."""
+    shape.computeLocalAABB()
+    box = shape.aabb_local
+    return np.array([[x, y, z] for x in (box.min_[0], box.max_[0])
+                     for y in (box.min_[1], box.max_[1])
+                     for z in (box.min_[2], box.max_[2])])  # fmt: skip
+
+
 def _lowest_points(
     model: pin.Model, data: pin.Data, geometries: tuple[pin.GeometryModel, ...]
 ) -> dict[int, float]:
@@ -367,12 +376,7 @@ def _lowest_points(
     lowest: dict[int, float] = {}
     for geometry in geometries:
         for obj in geometry.geometryObjects:
-            shape = obj.geometry
-            shape.computeLocalAABB()
-            box = shape.aabb_local
-            corners = np.array([[x, y, z] for x in (box.min_[0], box.max_[0])
-                                for y in (box.min_[1], box.max_[1])
-                                for z in (box.min_[2], box.max_[2])])  # fmt: skip
+            corners = box_corners(obj.geometry)
             place = data.oMi[obj.parentJoint] * obj.placement
             z = float(np.min(corners @ place.rotation.T[:, 2] + place.translation[2]))
             lowest[obj.parentJoint] = min(z, lowest.get(obj.parentJoint, np.inf))
