@@ -24,7 +24,7 @@ import pinocchio as pin
 from locoman.errors import JointError
 
 from .joints import joint_motion
-from .wheels import MIN_WHEEL_RANGE, box_corners
+from .wheels import MIN_WHEEL_RANGE, box_corners, check_revolute_wheel
 
 VERTICAL = np.cos(np.radians(10.0))
 """A joint axis within 10 degrees of the vertical turns about the vertical (steers)."""
@@ -121,15 +121,7 @@ def check_named_wheels(
     data = _neutral(model)
     for name in wheels:
         jid = model.getJointId(name)
-        if model.joints[jid].nv != 1:
-            raise JointError(f"wheel joint '{name}' must have one degree of freedom")
-        kind = joint_motion(model, jid)[0]
-        if kind != "revolute":
-            raise JointError(
-                f"wheel joint '{name}' is {kind}; a driving wheel must be a revolute or "
-                "continuous joint",
-                parameter="wheels",
-            )
+        check_revolute_wheel(model, jid, name)
         if abs(_world_axis(model, data, jid)[2]) > VERTICAL:
             below = [model.names[j] for j in range(jid + 1, model.njoints)
                      if jid in model.supports[j] and _rolls(model, data, j)]  # fmt: skip

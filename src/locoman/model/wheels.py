@@ -178,6 +178,24 @@ def _beyond_collision(
     return float(max(low - tread.span[0], tread.span[1] - high, 0.0))
 
 
+def check_revolute_wheel(model: pin.Model, jid: int, name: str) -> None:
+    """Return None if joint ``jid`` (named ``name``) turns about one axis, as a wheel does.
+
+    :raises JointError: it has several degrees of freedom, or it slides.
+    """
+    if model.joints[jid].nv != 1:
+        raise JointError(
+            f"wheel joint '{name}' must have one degree of freedom", parameter="wheels"
+        )
+    kind = joint_motion(model, jid)[0]
+    if kind != "revolute":
+        raise JointError(
+            f"wheel joint '{name}' is {kind}; a driving wheel must be a revolute or continuous "
+            "joint",
+            parameter="wheels",
+        )
+
+
 def check_wheel_joint(model: pin.Model, name: str) -> int:
     """Return the id of wheel joint ``name`` after checking it can be a driving wheel:
     one revolute degree of freedom without end, directly on the platform (joint 1)."""
@@ -190,14 +208,7 @@ def check_wheel_joint(model: pin.Model, name: str) -> int:
             f"wheel joint '{name}' hangs on '{model.names[model.parents[jid]]}'; a driving wheel "
             "must be mounted directly on the platform (the root body)"
         )
-    if model.joints[jid].nv != 1:
-        raise JointError(f"wheel joint '{name}' must have one degree of freedom")
-    kind = joint_motion(model, jid)[0]
-    if kind != "revolute":
-        raise JointError(
-            f"wheel joint '{name}' is {kind}; a driving wheel must be a revolute or continuous "
-            "joint"
-        )
+    check_revolute_wheel(model, jid, name)
     joint = model.joints[jid]
     if joint.nq == 1:
         lo, hi = model.lowerPositionLimit[joint.idx_q], model.upperPositionLimit[joint.idx_q]
