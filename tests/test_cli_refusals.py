@@ -148,6 +148,12 @@ def test_paths_the_arm_cannot_follow_are_refused(capsys, tmp_path, rows, extra, 
         (["--dpi", "20000"], "integer in [10, 1200]"),
         (["--duration", "nan"], "'nan' is not a finite number > 0"),
         (["--duration", "0"], "'0' is not a finite number > 0"),
+        (["--wheels", "a", "b"], "--wheels is set but --robot is not"),
+        (["--arm", "puma", "--lock", "joint1"], "--lock is set but --robot is not"),
+        (["--track", "0.3"], "--track is set but --robot is not"),
+        (["--wheel-radius", "0.1"], "--wheel-radius is set but --robot is not"),
+        (["--xacro-arg", "a:=b"], "--xacro-arg is set but --robot is not"),
+        (["--robot", "tiago", "--arm", "puma"], "give either --arm (mounted on the LABMATE)"),
     ],
 )
 def test_options_that_would_do_nothing_or_not_fit_are_refused(capsys, tmp_path, argv, words):

@@ -34,6 +34,30 @@ def load_robot_of(args: argparse.Namespace, name: str):
     )  # fmt: skip
 
 
+_OWN_BASE_OPTIONS = ("wheels", "lock", "wheel_radius", "track", "xacro_arg")
+"""The options that only a robot with its own base (``--robot``) reads."""
+
+
+def _check_robot_options(args: argparse.Namespace) -> None:
+    """Refuse options that would do nothing: ``--arm`` with ``--robot``, or an option of
+    ``--robot`` without it.
+
+    :raises ParameterError: the first such option, named, with the fix.
+    """
+    from locoman.errors import ParameterError
+
+    if getattr(args, "robot", None) is not None:
+        if getattr(args, "arm", None) is not None:
+            raise ParameterError("give either --arm (mounted on the LABMATE) or --robot, not both")
+        return
+    given = [k for k in _OWN_BASE_OPTIONS if getattr(args, k, None) not in (None, [], ())]
+    if given:
+        raise ParameterError(
+            f"--{given[0].replace('_', '-')} is set but --robot is not: it applies to a robot "
+            "with its own base (--robot NAME or FILE); give --robot, or remove it"
+        )
+
+
 def _load_robot(args: argparse.Namespace, arm: str):
     """Return the robot the command line names (own base with --robot, else ``arm``); print
     what loading noticed."""
@@ -173,6 +197,7 @@ def reproduce(args: argparse.Namespace) -> int:
 
     names = SCENARIOS if args.scenario == "all" else (args.scenario,)
     out = Path(args.out)
+    _check_robot_options(args)
     _check_outputs_options(args)
     html = Path(args.html) if args.html else None
     htmls = {name: _per_scenario(html, name, len(names) > 1) for name in names}
@@ -213,10 +238,7 @@ def simulate(args: argparse.Namespace) -> int:
     csv = args.trajectory is not None and args.trajectory not in SCENARIOS
     trajectory = args.trajectory or SCENARIOS[0]
     name = Path(path_file(trajectory)).name if csv else trajectory
-    if args.robot is not None and args.arm is not None:
-        from locoman.errors import ParameterError
-
-        raise ParameterError("give either --arm (mounted on the LABMATE) or --robot, not both")
+    _check_robot_options(args)
     arm = args.arm or "planar2"
     _check_outputs_options(args)
     out, html = Path(args.out), Path(args.html) if args.html else None
