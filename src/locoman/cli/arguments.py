@@ -6,6 +6,7 @@ from __future__ import annotations
 import argparse
 import math
 
+from locoman.applications.options import add_obstacle_option
 from locoman.sim.option_table import BY_NAME, FAULTS, OPTIONS, PHYSICS, SCENARIO, Option
 
 
@@ -66,23 +67,8 @@ def add_table_options(parser: argparse.ArgumentParser, names) -> None:
         )  # fmt: skip
 
 
-def _obstacle(text: str):
-    from locoman.errors import ParameterError
-    from locoman.model.obstacles import parse_obstacle
-
-    try:
-        return parse_obstacle(text)
-    except ParameterError as exc:
-        raise argparse.ArgumentTypeError(str(exc)) from None
-
-
 def add_world_options(parser: argparse.ArgumentParser) -> None:
-    world = parser.add_argument_group("the world's obstacles (docs/obstacles.md)")
-    world.add_argument(
-        "--obstacle", action="append", type=_obstacle, default=[], metavar="SHAPE:NUMBERS",
-        help="an obstacle, repeatable: box:X,Y,Z,SX,SY,SZ[,YAW_DEG], cylinder:X,Y,Z,R,H, "
-        "sphere:X,Y,Z,R or wall:X1,Y1,X2,Y2,H[,T] [m]; append @VX,VY [m/s] to move it",
-    )  # fmt: skip
+    add_obstacle_option(parser.add_argument_group("the world's obstacles (docs/obstacles.md)"))
 
 
 def add_run_options(parser: argparse.ArgumentParser) -> None:

@@ -116,8 +116,8 @@ class FreeModeArm:
         # only resist the operator's hand
         self.monitored_speed = np.where(rated, 0.5 * speed, np.inf)
 
-    def _arm_dynamics(self, arm_positions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Return (M^-1, J) of the arm at ``arm_positions``, the platform level; the last
+    def _arm_dynamics(self, arm_positions: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Return (M, M^-1, J) of the arm at ``arm_positions``, the platform level; the last
         joints' values are kept, so the hold and the walls of one step compute them once."""
         arm_positions = np.asarray(arm_positions, dtype=float)
         if self._at is not None and np.array_equal(self._at[0], arm_positions):
@@ -130,7 +130,8 @@ class FreeModeArm:
         jacobian = pin.computeFrameJacobian(
             robot.model, self.data, q, robot.guided_frame_id, pin.LOCAL_WORLD_ALIGNED
         )[self.rows][:, arm]
-        result = np.linalg.inv(mass[np.ix_(arm, arm)]), jacobian
+        mass = mass[np.ix_(arm, arm)]
+        result = mass, np.linalg.inv(mass), jacobian
         self._at = arm_positions.copy(), result
         return result
 
@@ -139,11 +140,11 @@ class FreeModeArm:
         hold = self.hold
         if not self.redundant:
             return np.zeros(self.robot.n_arm)
-        inverse, jacobian = self._arm_dynamics(arm_positions)
+        mass, inverse, jacobian = self._arm_dynamics(arm_positions)
         error = np.asarray(arm_positions, dtype=float) - self.preferred
         w = hold.frequency
         accel = w * w * error + 2.0 * hold.damping_ratio * w * np.asarray(arm_rates, float)
-        tau0 = -np.linalg.solve(inverse, accel)  # -M (omega^2 e + 2 zeta omega qdot)
+        tau0 = -mass @ accel  # -M (omega^2 e + 2 zeta omega qdot)
         inverse_jt = inverse @ jacobian.T  # M^-1 J^T
         dyn_inverse = inverse_jt @ np.linalg.pinv(jacobian @ inverse_jt)  # J-bar
         return tau0 - jacobian.T @ (dyn_inverse.T @ tau0)
@@ -158,7 +159,7 @@ class FreeModeArm:
             return np.zeros(self.robot.n_arm)
         w, zeta = self.hold.wall_frequency, self.hold.damping_ratio
         wall = np.where(depth != 0.0, -w * w * depth - 2.0 * zeta * w * rates, 0.0)
-        joint_inertia = 1.0 / np.diag(self._arm_dynamics(q)[0])  # each joint's, others free
+        joint_inertia = 1.0 / np.diag(self._arm_dynamics(q)[1])  # each joint's, others free
         return joint_inertia * (wall - 2.0 * zeta * w * fast)
 
     def torques(self, arm_positions: np.ndarray, arm_rates: np.ndarray) -> np.ndarray:
